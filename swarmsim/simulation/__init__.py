@@ -1,7 +1,8 @@
 """Executing schedules in 2D physics (pymunk): :func:`simulate` -> :class:`Recording`.
 
 Modules: :mod:`.world` (the pymunk space), :mod:`.controller` (vectorised route
-following), :mod:`.triggers` (contact and sight), :mod:`.run` (the loop) and
+following; its per-step loops compiled with numba in :mod:`.kernels`), :mod:`.triggers`
+(contact and sight), :mod:`.run` (the loop) and
 :mod:`.recording` (the result, saved as ``.npz``).  Importing this package does not import
 pymunk; :func:`simulate` does, on first use, so that readers of recordings (the renderer)
 need no physics engine.

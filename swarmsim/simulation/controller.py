@@ -5,7 +5,8 @@ cumulative arc length (each robot's route offset so that one ``searchsorted`` se
 robot), and one row per leg (target, arc-length bounds, skip rules, trigger event point).
 
 Each robot's state is its *progress* ``s``: the arc length along its own route that it has
-reached.  Per step, for the active robots at once (:meth:`Controller.command`):
+reached.  Per step, for the active robots at once (:meth:`Controller.command`; the passes
+over every robot are the compiled loops of :mod:`swarmsim.simulation.kernels`):
 
 1. the step's reach ``lim = s + v dt`` (plus catch-up, below);
 2. robots whose reach crosses their next *mark* -- the trigger event point of a wake leg, or
@@ -47,6 +48,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swarmsim.schedule import Schedule
+from swarmsim.simulation import kernels
 
 __all__ = ["Controller", "Host", "Routes"]
 
@@ -69,12 +71,11 @@ _COMPACT = (
     "done",
     "anchor_prog",
     "anchor_t",
-    "_cx",
-    "_cy",
+    "_carrot",
+    "_row",
     "_sc",
     "_seg",
     "_base",
-    "_lastseg",
     "_extra",
 )
 # ... for this many steps after the last block (long enough to get round a disc).
@@ -113,6 +114,13 @@ class Routes:
         move-only and returns to the wake leg's start; NaN otherwise.
     mirror : ndarray of shape (L,), bool
         The next leg is the exact reverse of this one (turning back mid-leg is allowed).
+    table : ndarray of shape (P, 8)
+        Per point: x, y, dx, dy, cum, inv, the segment's length and inv squared (what
+        :func:`~swarmsim.simulation.kernels.progress` reads to project a robot on its line).
+    steer : ndarray of shape (P, 8)
+        Per segment: ``end_local`` (the local arc length where it ends, inf for a route's
+        last), then ``ax, ay, bx, by``: the point at local arc length ``s`` is
+        ``(ax, ay) + s (bx, by)`` (what :func:`~swarmsim.simulation.kernels.steer` reads).
     """
 
     def __init__(self, schedule: Schedule, tol: float) -> None:
@@ -191,9 +199,12 @@ class Routes:
         self.inv = np.divide(1.0, ln, out=np.zeros_like(ln), where=ln > 0)
         self.leg_robot = np.array(leg_robot, dtype=np.int64)
         self.leg_target = np.array(leg_target, dtype=np.int64)
-        # Points packed for row gathers: x, y, dx, dy, cum, inv; and as contiguous columns
-        # for the per-step 1-D gathers (faster than any 2-D gather).
-        self.table = np.column_stack([self.pts, self.dp, self.cum, self.inv])
+        # Points packed for row gathers (one 64-byte row, one cache line): x, y, dx, dy, cum,
+        # inv, the segment's length and inv squared.
+        length = np.divide(1.0, self.inv, out=np.zeros_like(ln), where=self.inv > 0)
+        self.table = np.column_stack(
+            [self.pts, self.dp, self.cum, self.inv, length, self.inv * self.inv]
+        )
         # Along segment p the route point at (local) arc length s is (ax + s bx, ay + s by);
         # end_local[p] is the local arc length where segment p ends (inf for a route's last).
         owner = np.concatenate(owners) if owners else np.zeros(0, dtype=np.int64)
@@ -208,11 +219,13 @@ class Routes:
             self.end_local[a : b - 1] = self.cum[a + 1 : b] - self.base[i]
         # What a step reads of segment p, in one 64-byte row (one cache line): a robot's
         # segments are far apart in memory, so separate columns would cost a miss each.
+        # Columns: end_local, then (ax, ay) and (bx, by) side by side, so that the carrots
+        # of all robots are one 2-D multiply-add.
         self.steer = np.zeros((len(self.pts), 8))
         self.steer[:, 0] = self.end_local
         self.steer[:, 1] = self.ax
-        self.steer[:, 2] = self.bx
-        self.steer[:, 3] = self.ay
+        self.steer[:, 2] = self.ay
+        self.steer[:, 3] = self.bx
         self.steer[:, 4] = self.by
         self.leg_s0 = np.array(leg_s0)
         self.leg_s1 = np.array(leg_s1)
@@ -336,17 +349,17 @@ class Controller:
         self.done = np.zeros(0, dtype=bool)
         self.anchor_prog = np.zeros(0)
         self.anchor_t = np.zeros(0)
-        self._cx = np.zeros(0)  # the carrots commanded last, x and y
-        self._cy = np.zeros(0)
+        self._carrot = np.zeros((0, 2))  # the carrots commanded last
+        self._row = np.zeros((0, 8))  # steer row of each robot's current segment (_seg)
         self._sc = np.zeros(0)
         self._seg = np.zeros(0, dtype=np.int64)
         self._base = np.zeros(0)
-        self._lastseg = np.zeros(0, dtype=np.int64)
         self._extra = np.zeros(0)  # catch-up distance granted in the last command
         self._in_command = False
         self._deferred: list[int] = []
         self._flat: NDArray[np.int64] | None = None
         self._here: NDArray[np.float64] | None = None  # positions of the active, this step
+        self._any_done = False  # some slot has finished its route (dropped in advance)
         self.dense = False  # every robot is active (then ids is arange(M))
         self._owing = False  # some active robot has catch-up debt
         self._holding = False  # some active robot is going round another
@@ -391,12 +404,11 @@ class Controller:
         self.anchor_prog = np.concatenate([self.anchor_prog, np.zeros(n)])
         self.anchor_t = np.concatenate([self.anchor_t, np.full(n, t)])
         start = self.routes.pts[self.routes.first[ids]]
-        self._cx = np.concatenate([self._cx, start[:, 0]])
-        self._cy = np.concatenate([self._cy, start[:, 1]])
+        self._carrot = np.concatenate([self._carrot, start])
+        self._row = np.concatenate([self._row, self.routes.steer[self.routes.first[ids]]])
         self._sc = np.concatenate([self._sc, np.zeros(n)])
         self._seg = np.concatenate([self._seg, self.routes.first[ids]])
         self._base = np.concatenate([self._base, self.routes.base[ids]])
-        self._lastseg = np.concatenate([self._lastseg, self.routes.last[ids] - 1])
         self._extra = np.concatenate([self._extra, np.zeros(n)])
         self.slot[ids] = np.arange(k0, k0 + n)
         self._flat = None
@@ -416,9 +428,10 @@ class Controller:
         self.dense = len(self.ids) == self.m
 
     def _drop_done(self) -> None:
-        keep = ~self.done
-        if keep.all():
+        if not self._any_done:
             return
+        self._any_done = False
+        keep = ~self.done
         gone = self.ids[~keep]
         self.finished[gone] = True
         self.slot[gone] = -1
@@ -450,6 +463,7 @@ class Controller:
         self._barred = True
         self.lim[k] = min(self.lim[k], self.barrier[k])
         self.done[k] = True
+        self._any_done = True
 
     def _shift(self, k: int, delta: float) -> None:
         """Move robot ``k``'s arc-length frame by ``delta`` (a jump between equal points)."""
@@ -571,71 +585,31 @@ class Controller:
             for k in np.flatnonzero(reached).tolist():
                 self._events(k, t0)
         self._in_command = False
-        r = self.routes
         ids = self.ids
-        if self._barred:
-            sc = np.minimum(self.lim, self.barrier)
-        else:
-            sc = self.lim
-        # Carrots only move forward: walk each robot's segment pointer on (a few segments
-        # at most per step), and binary-search the rare robot that jumped far.
-        seg = self._seg
-        end = r.end_local
-        row = np.take(r.steer, seg, axis=0)
-        move = row[:, 0] <= sc
-        if move.any():
-            seg = seg + move
-            walk = np.flatnonzero(move)
-            for _ in range(3):
-                walk = walk[end[seg[walk]] <= sc[walk]]
-                if not len(walk):
-                    break
-                seg[walk] += 1
-            else:
-                walk = walk[end[seg[walk]] <= sc[walk]]
-                if len(walk):
-                    seg[walk] = r.segment_of(ids[walk], sc[walk])
-            moved = np.flatnonzero(move)
-            row[moved] = np.take(r.steer, seg[moved], axis=0)
-        # sc lies on segment seg: the carrot, column by column.
-        cx = row[:, 1] + sc * row[:, 2]
-        cy = row[:, 3] + sc * row[:, 4]
         here = self._here
         if here is None:
             here = pos if self.dense else np.take(pos, ids, axis=0)
         self._here = None
         d = np.empty((len(ids), 2))
-        np.subtract(cx, here[:, 0], out=d[:, 0])
-        np.subtract(cy, here[:, 1], out=d[:, 1])
-        if not self.on.all():
-            cap = np.maximum(self.lim - self.prog, 0.0) + self.tol
-            if self._holding:
-                # Held back by another disc: stop pushing into it and keep right of it, so
-                # that two robots meeting head-on pass each other (each to its right) and a
-                # robot gets round a sleeping one standing on its path: when pushing into
-                # it, go round it to the right at full speed instead.
-                b = np.flatnonzero(self.hold)
-                nrm = self.normal[b]
-                db = d[b]
-                front = nrm[:, 0] * db[:, 0] + nrm[:, 1] * db[:, 1] < 0
-                if front.any():
-                    kf = b[front]
-                    c = cap[kf]
-                    d[kf, 0] = -nrm[front, 1] * c
-                    d[kf, 1] = nrm[front, 0] * c
-            # Never faster than the commanded step (robots pushed off the line; a robot on
-            # its line is within tol of its last carrot, so at most a step from this one).
-            off = np.flatnonzero(~self.on)
-            doff = d[off]
-            n = np.sqrt(doff[:, 0] * doff[:, 0] + doff[:, 1] * doff[:, 1])
-            over = n > cap[off]
-            if over.any():
-                fast = off[over]
-                d[fast] *= (cap[fast] / n[over])[:, None]
-        d *= 1.0 / self.dt
-        self._cx, self._cy = cx, cy
-        self._sc = sc
-        self._seg = seg
+        kernels.steer(
+            self._seg,
+            self._row,
+            self.routes.steer,
+            self.routes.end_local,
+            self.lim,
+            self.barrier,
+            self._barred,
+            here,
+            self.on,
+            self.hold,
+            self.normal,
+            self.prog,
+            self.tol,
+            1.0 / self.dt,
+            self._carrot,
+            self._sc,
+            d,
+        )
         return ids, d
 
     def advance(
@@ -656,26 +630,22 @@ class Controller:
         """
         if not len(self.ids):
             return
-        r = self.routes
         ids = self.ids
         here = pos if self.dense else np.take(pos, ids, axis=0)
         self._here = here
-        ex = here[:, 0] - self._cx
-        ey = here[:, 1] - self._cy
-        e2 = ex * ex + ey * ey
-        on = e2 <= self.tol * self.tol
-        new = self._sc
-        if not on.all():
-            new = new.copy()
-            off = np.flatnonzero(~on)
-            row = np.take(r.table, self._seg[off], axis=0)
-            rel = here[off] - row[:, :2]
-            inv = row[:, 5]
-            along = rel[:, 0] * row[:, 2] + rel[:, 1] * row[:, 3]
-            t = np.clip(along * inv**2, 0.0, 1.0)
-            length = np.divide(1.0, inv, out=np.zeros_like(inv), where=inv > 0)
-            s_proj = row[:, 4] - self._base[off] + t * length
-            new[off] = np.clip(s_proj, self.prog[off], self._sc[off])
+        e2 = np.empty(len(ids))
+        kernels.progress(
+            here,
+            self._carrot,
+            self.tol * self.tol,
+            self._sc,
+            self.prog,
+            self._seg,
+            self.routes.table,
+            self._base,
+            self.on,
+            e2,
+        )
         if self._owing:
             # Catch-up lasts a few steps at most: what a blocked robot could not use is lost.
             self.debt = np.maximum(self.debt - self._extra, 0.0)
@@ -683,41 +653,23 @@ class Controller:
             self._owing = bool(self.debt.any())
         if self._barred:
             self._barred = bool(np.isfinite(self.barrier).any())
-        self.prog = new
-        self.on = on
         a, b = touching
-        if len(a):
-            ka, kb = self.slot[a], self.slot[b]
-            mine = ka >= 0
-            a, b, ka, kb = a[mine], b[mine], ka[mine], kb[mine]
-            obstacle = ~awake[b]
-            both = np.flatnonzero(kb >= 0)
-            if len(both):
-                ta = np.take(r.dp, self._seg[ka[both]], axis=0)
-                tb = np.take(r.dp, self._seg[kb[both]], axis=0)
-                obstacle[both] |= np.einsum("ij,ij->i", ta, tb) < 0
-            a, b, ka = a[obstacle], b[obstacle], ka[obstacle]
-        newly = np.zeros(0, dtype=np.int64)
-        if len(a):
-            rel = np.take(pos, a, axis=0) - np.take(pos, b, axis=0)
-            dist = np.sqrt(np.einsum("ij,ij->i", rel, rel))
-            unit = rel / np.where(dist > 0, dist, 1.0)[:, None]
-            nx = np.bincount(ka, unit[:, 0], minlength=len(ids))
-            ny = np.bincount(ka, unit[:, 1], minlength=len(ids))
-            u = np.flatnonzero(nx * nx + ny * ny > 0)
-            size = np.hypot(nx[u], ny[u])
-            hit = e2[u] > (_BLOCKED * self.vdt) ** 2
-            newly = u[hit]
-            if len(newly):
-                self.normal[newly, 0] = nx[newly] / size[hit]
-                self.normal[newly, 1] = ny[newly] / size[hit]
-        if self._holding:
-            np.maximum(self.hold - 1, 0, out=self.hold)
-        if len(newly):
-            self.hold[newly] = _HOLD
-            self._holding = True
-        elif self._holding:
-            self._holding = bool(self.hold.any())
+        if len(a) or self._holding:
+            self._holding = kernels.block(
+                a,
+                b,
+                self.slot,
+                awake,
+                self._seg,
+                self.routes.dp,
+                pos,
+                e2,
+                (_BLOCKED * self.vdt) ** 2,
+                self.normal,
+                self.hold,
+                _HOLD,
+                self._holding,
+            )
         self._drop_done()
 
     def arrivals(self) -> list[tuple[int, int, int]]:
