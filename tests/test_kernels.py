@@ -12,7 +12,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from swarmsim.schedule import Leg, Route, Schedule
 from swarmsim.simulation import kernels
+from swarmsim.simulation.controller import Routes
 
 SEEDS = st.integers(0, 2**32 - 1)
 
@@ -188,3 +190,69 @@ def test_block_matches_numpy(seed: int, m: int, k: int, holding: bool) -> None:
     np.testing.assert_array_equal(normal, want_normal)
     np.testing.assert_array_equal(hold, want_hold)
     assert held == want_held
+
+
+@settings(max_examples=60, deadline=None)
+@given(SEEDS, st.integers(1, 6))
+def test_kernels_read_the_routes_layout(seed: int, n_legs: int) -> None:
+    """On real Routes tables: carrots are the route points at their arc lengths, and a robot
+    pushed straight off its line projects back to the carrot's arc length."""
+    rng = np.random.default_rng(seed)
+    robots = np.array([[0.0, 0.0], [50.0, 50.0]])
+    legs, here = [], robots[0]
+    for k in range(n_legs):
+        path = np.vstack([here, here + np.cumsum(rng.normal(0.0, 2.0, (rng.integers(1, 4), 2)), 0)])
+        legs.append(Leg(1 if k == n_legs - 1 else None, path))
+        here = path[-1]
+    sched = Schedule.from_routes(
+        planner="test",
+        metric="visibility",
+        robots=robots,
+        steiner=np.zeros(2, dtype=bool),
+        awake=(0,),
+        radius=0.0,
+        speed=1.0,
+        routes=[Route(0, tuple(legs))],
+    )
+    routes = Routes(sched, tol=1e-12)
+    total = float(routes.total[0])
+    ids = np.zeros(8, dtype=np.int64)
+    s = np.sort(rng.uniform(0.0, total, 8))
+    seg = np.full(8, routes.first[0])
+    row = routes.steer[seg].copy()
+    carrot, sc, d = np.empty((8, 2)), np.empty(8), np.empty((8, 2))
+    on = np.ones(8, dtype=bool)
+    zeros = np.zeros(8)
+    kernels.steer(
+        seg,
+        row,
+        routes.steer,
+        routes.end_local,
+        s,
+        zeros,
+        False,
+        carrot,
+        on,
+        np.zeros(8, dtype=np.int64),
+        np.zeros((8, 2)),
+        zeros,
+        0.0,
+        1.0,
+        carrot,
+        sc,
+        d,
+    )
+    np.testing.assert_allclose(carrot, routes.points_at(ids, s), rtol=0, atol=1e-9)
+    # Off the line by 0.5 along the segment's normal: the projection is the carrot's own
+    # arc length (clipped to [0, s]).
+    direction = routes.dp[seg] * routes.inv[seg][:, None]
+    normal = np.column_stack([-direction[:, 1], direction[:, 0]])
+    pushed = carrot + 0.5 * normal
+    prog, on_out, e2 = np.zeros(8), np.empty(8, dtype=bool), np.empty(8)
+    n_off = kernels.progress(
+        pushed, carrot, 1e-6, s, prog, seg, routes.table, routes.base[ids], on_out, e2
+    )
+    moving = routes.inv[seg] > 0
+    assert n_off == 8 and not on_out.any()
+    np.testing.assert_allclose(e2, 0.25, rtol=1e-9)
+    np.testing.assert_allclose(prog[moving], s[moving], rtol=0, atol=1e-9)

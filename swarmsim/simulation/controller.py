@@ -11,7 +11,8 @@ over every robot are the compiled loops of :mod:`swarmsim.simulation.kernels`):
 1. the step's reach ``lim = s + v dt`` (plus catch-up, below);
 2. robots whose reach crosses their next *mark* -- the trigger event point of a wake leg, or
    the end of a leg -- are handled one by one in Python (these are rare: about one per leg);
-3. the carrot, the route point at arc length ``min(lim, barrier)``, by one ``searchsorted``;
+3. the carrot, the route point at arc length ``min(lim, barrier)``, by walking each robot's
+   segment pointer forward (carrots never move back);
 4. the velocity ``(carrot - position) / dt``, capped at the commanded step length.
 
 After the physics step (:meth:`Controller.advance`) a robot that ended within ``tol`` of its
@@ -219,8 +220,6 @@ class Routes:
             self.end_local[a : b - 1] = self.cum[a + 1 : b] - self.base[i]
         # What a step reads of segment p, in one 64-byte row (one cache line): a robot's
         # segments are far apart in memory, so separate columns would cost a miss each.
-        # Columns: end_local, then (ax, ay) and (bx, by) side by side, so that the carrots
-        # of all robots are one 2-D multiply-add.
         self.steer = np.zeros((len(self.pts), 8))
         self.steer[:, 0] = self.end_local
         self.steer[:, 1] = self.ax

@@ -3,14 +3,18 @@
 A controller step touches every active robot a few times.  Written as numpy expressions it
 costs one call per touch, about a microsecond each at a thousand robots; robots pushed off
 their path and discs blocking each other (physical mode) need some hundred such calls per
-step, nearly all on a handful of robots, which made the controller cost more than the
-physics step it drives.  Each kernel here is one pass over the robots (or the touching
-pairs) instead.  No ``fastmath``: the results are the same bits as the numpy expressions
-they replace (IEEE arithmetic in the same order), so runs stay reproducible.
+step, nearly all on a handful of robots, which made half the cost of the physics step it
+drives.  Each kernel here is one pass over the robots (or the touching pairs) instead.
+No ``fastmath``: the arithmetic is the numpy expressions' own, operation for operation, so
+that runs are reproducible and ``tests/test_kernels.py`` can compare the kernels with
+vectorised numpy formulations bit for bit.  (Against the numpy controller they replaced,
+the one difference is where a carrot sits exactly on a route vertex and the old binary
+search over global arc lengths rounded to the neighbouring segment; the 40 reference runs
+kept for the change were byte-identical.)
 
-Kernels trust their input: the shapes and dtypes below, no checks.  Arrays named ``*_out``
-or documented as updated are written in place.  ``A`` is the number of active robots,
-``P`` the number of route points, ``M`` the number of robots.
+Kernels trust their input: the shapes and dtypes below, finite values, no checks.  Arrays
+named ``*_out`` or documented as updated are written in place.  ``A`` is the number of
+active robots, ``P`` the number of route points, ``M`` the number of robots.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ _jit = numba.njit(cache=True, nogil=True)
 def steer(
     seg,
     row,
-    table,
+    segments,
     end_local,
     lim,
     barrier,
@@ -53,12 +57,13 @@ def steer(
         Route segment of each robot's last carrot; moved on to the segment holding the new
         carrot (carrots only move forward).  Updated.
     row : float64 (A, 8)
-        ``table[seg]``, kept in step with ``seg``.  Updated.
-    table : float64 (P, 8)
-        Per segment: local arc length where it ends (inf for a route's last), then
-        ``(ax, ay, bx, by)``: the point at local arc length ``s`` is ``(ax, ay) + s (bx, by)``.
+        ``segments[seg]``, kept in step with ``seg``.  Updated.
+    segments : float64 (P, 8)
+        Per segment (``Routes.steer``): local arc length where it ends, then ``(ax, ay,
+        bx, by)``: the point at local arc length ``s`` is ``(ax, ay) + s (bx, by)``.  The
+        last segment of every route ends at inf: that is what stops the walk.
     end_local : float64 (P,)
-        ``table[:, 0]`` as a contiguous column.
+        ``segments[:, 0]`` as a contiguous column.
     lim, barrier : float64 (A,)
         The step's reach and each robot's barrier (used when ``barred``).
     barred : bool
@@ -100,7 +105,7 @@ def steer(
                 p += 1
             seg[k] = p
             for c in range(8):
-                row[k, c] = table[p, c]
+                row[k, c] = segments[p, c]
         cx = row[k, 3] * s + row[k, 1]
         cy = row[k, 4] * s + row[k, 2]
         carrot_out[k, 0] = cx
@@ -143,8 +148,8 @@ def progress(here, carrot, tol2, sc, prog, seg, points, base, on_out, e2_out):
     seg : int64 (A,)
         Each carrot's segment.
     points : float64 (P, 8)
-        Per route point: x, y, dx, dy (segment vector), global arc length, inverse segment
-        length, segment length, inverse length squared.
+        Per route point (``Routes.table``): x, y, dx, dy (segment vector), global arc
+        length, inverse segment length, segment length, inverse length squared.
     base : float64 (A,)
         Offset of each robot's route in the global arc length.
     on_out : bool (A,)
