@@ -216,10 +216,15 @@ def test_contact_distances_bounds_and_paths(scene, stop: float) -> None:
     contact = oracle.contact_distances(stop)
     assert np.array_equal(oracle.contact_distances(0.0), dist)
     tol = 1e-9 * dom.diagonal
+    eu = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
     # Reaching within `stop` costs no more than reaching the point, and at least the
-    # distance minus the last `stop`.
+    # straight distance minus `stop`; where the disc about the target lies inside F, at
+    # least the distance minus `stop` (walk on straight to the target).  Near a wall the
+    # disc may be entered round a corner that the path to the centre must go round.
+    clear = shapely.distance(dom.polygon.boundary, shapely.points(pts)) >= stop
     assert (contact <= dist + tol).all()
-    assert (contact >= dist - stop - tol).all()
+    assert (contact >= eu - stop - tol).all()
+    assert (contact[:, clear] >= dist[:, clear] - stop - tol).all()
     assert (contact >= 0).all() and (np.diag(contact) == 0).all()
     for i in range(len(pts)):
         for j in range(len(pts)):
@@ -234,51 +239,81 @@ def test_contact_distances_bounds_and_paths(scene, stop: float) -> None:
                 assert contact[i, j] == 0
 
 
-def _first_entry(path: np.ndarray, target: np.ndarray, stop: float) -> float:
-    """Length along a polyline to its first point within ``stop`` of ``target``."""
-    walked = 0.0
-    for a, b in itertools.pairwise(path):
-        d = b - a
-        n = float(np.hypot(*d))
-        # |a + t d / n - target|^2 = stop^2, smallest t in [0, n]
-        e = d / n
-        w = a - target
-        bq, cq = float(e @ w), float(w @ w) - stop**2
-        if cq <= 0:
-            return walked
-        disc = bq * bq - cq
-        if disc >= 0 and 0 <= -bq - math.sqrt(disc) <= n:
-            return walked - bq - math.sqrt(disc)
-        walked += n
-    return walked
+def _disc_distance_by_sampling(fs, p: np.ndarray, target: np.ndarray, stop: float) -> float:
+    """Geodesic distance from ``p`` to the nearest of 720 points of F on the circle of radius
+    ``stop`` about ``target`` (0 when ``p`` is within it): an upper bound on the distance to
+    the disc, close to it (the nearest point of the disc lies on that circle)."""
+    if math.hypot(*(p - target)) <= stop:
+        return 0.0
+    angle = np.linspace(0.0, 2 * math.pi, 720, endpoint=False)
+    ring = target + stop * np.column_stack([np.cos(angle), np.sin(angle)])
+    ring = ring[shapely.covers(fs.polygon, shapely.points(ring))]
+    if not len(ring):
+        return math.inf
+    oracle = GeodesicOracle(fs, np.vstack([p, ring]))
+    k = np.arange(1, len(ring) + 1)
+    return float(oracle.pair_distances(np.zeros_like(k), k).min())
 
 
-# The robot (-1.25, 3) stands 0.25 from the reflex corner (-1, 3); the path from (0, 0)
-# towards it bends there, and enters the disc of radius 0.5 around it before the corner.
+# The robot (-1.25, 3) stands on the wall y = 3, 0.25 from the reflex corner (-1, 3).
+# From (0, 0) its disc of radius 0.5 is nearest where the circle crosses the wall x = -1,
+# at (-1, 3 - sqrt(0.1875)), in sight: closer than the point where the path to the robot
+# itself (round the corner) first enters the disc, at 2.80116.
 CORNER = Domain([(-1, 0), (1, 0), (1, 5), (-5, 5), (-5, -4), (-3, -4), (-3, 3), (-1, 3)])
 
-_CONTACT_LIMIT = (
-    "known limitation, stated in the README and the issue note: the contact distance stops "
-    "only on the straight last leg from a place that sees the target, so when an earlier leg "
-    "already comes within 2r (round a corner next to the target) it overestimates; the "
-    "planners' times stay consistent (verify recomputes them from the same legs)"
-)
 
-
-@pytest.mark.xfail(strict=True, reason=_CONTACT_LIMIT)
-def test_contact_distance_stops_at_the_first_point_within_reach() -> None:
+def test_contact_distance_is_the_distance_to_the_disc_round_a_corner() -> None:
     pts = np.array([(-1.25, 3.0), (0.0, 0.0)])
-    oracle = GeodesicOracle(CORNER.free_space(0.0), pts)
+    fs = CORNER.free_space(0.0)
+    oracle = GeodesicOracle(fs, pts)
     stop = 0.5
-    # Straight from (0, 0) towards the corner (-1, 3), which it sees: the first point within
-    # 0.5 of (-1.25, 3) on that segment, by the quadratic |t e - p| = 0.5.
-    e = np.array([-1.0, 3.0]) / math.sqrt(10)
-    bq = float(e @ pts[0])
-    want = bq - math.sqrt(bq * bq - (pts[0] @ pts[0] - stop**2))
-    assert want == pytest.approx(2.80116, abs=1e-5)
+    rim = np.array([-1.0, 3.0 - math.sqrt(stop**2 - 0.25**2)])
+    want = math.hypot(*rim)
+    assert want == pytest.approx(2.754891, abs=1e-6)
+    assert oracle.contact_distances(stop)[1, 0] == pytest.approx(want, rel=1e-9)
+    assert oracle.pair_distances([1], [0], stop)[0] == pytest.approx(want, rel=1e-9)
     path = oracle.path(1, 0, stop=stop)
-    assert _first_entry(path, pts[0], stop) == pytest.approx(want, rel=1e-9)
-    assert oracle.contact_distances(stop)[1, 0] == pytest.approx(want, rel=1e-9)  # 3.162
+    assert_allclose(path, [pts[1], rim], atol=1e-9)
+    sampled = _disc_distance_by_sampling(fs, pts[1], pts[0], stop)
+    assert want <= sampled <= want + 1e-4
+
+
+@S.fast(40)
+@given(S.scenes(min_points=2, max_points=5), st.sampled_from([0.05, 0.5, 2.0]))
+def test_contact_distance_is_at_most_the_distance_to_any_point_of_the_disc(
+    scene, stop: float
+) -> None:
+    dom, pts = scene
+    fs = dom.free_space(0.0)
+    oracle = GeodesicOracle(fs, pts)
+    contact = oracle.contact_distances(stop)
+    tol = 1e-9 * dom.diagonal
+    # Together with test_contact_distances_bounds_and_paths (every contact distance is the
+    # length of a path in F that ends within `stop`), this pins it to the true distance.
+    for i, j in itertools.permutations(range(len(pts)), 2):
+        assert contact[i, j] <= _disc_distance_by_sampling(fs, pts[i], pts[j], stop) + tol
+
+
+@S.fast(20)
+@given(st.data())
+def test_disc_contact_in_eroded_space_against_sampling(data: st.DataObject) -> None:
+    """Discs of radius r in F = P eroded by r: contact is reaching within 2r."""
+    dom = data.draw(S.domains())
+    r = data.draw(st.sampled_from([0.05, 0.15]))
+    fs = dom.free_space(r)
+    assume(not fs.is_empty)
+    pts = data.draw(S.points_in_free_space(fs, 2, 4))
+    assume(len(set(fs.components_of(pts).tolist())) == 1)
+    oracle = GeodesicOracle(fs, pts)
+    contact = oracle.contact_distances(2 * r)
+    tol = 1e-9 * dom.diagonal
+    for i, j in itertools.permutations(range(len(pts)), 2):
+        assert contact[i, j] <= _disc_distance_by_sampling(fs, pts[i], pts[j], 2 * r) + tol
+        path = oracle.path(i, j, stop=2 * r)
+        assert math.hypot(*(path[-1] - pts[j])) <= 2 * r * (1 + 1e-9) + tol
+        assert math.isclose(_path_length(path), contact[i, j], rel_tol=RTOL, abs_tol=tol)
+        if len(path) > 1:
+            assert fs.polygon.buffer(tol).covers(LineString(path))
 
 
 # -- laws -----------------------------------------------------------------------------------

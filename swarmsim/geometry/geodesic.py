@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path as _csgraph_shortest_path
@@ -216,6 +217,7 @@ class GeodesicOracle:
         to_reflex.setflags(write=False)
         #: (N, R) geodesic distance from each point to each reflex vertex.
         self.to_reflex = to_reflex
+        self._reach_cache: dict[float, _Reach] = {}
 
     @property
     def n_points(self) -> int:
@@ -234,20 +236,153 @@ class GeodesicOracle:
         return self._pair_matrix(stop=0.0)
 
     def contact_distances(self, stop: float) -> NDArray[np.float64]:
-        """(N, N) length to reach within ``stop`` of each target, by a straight last leg.
+        """(N, N) geodesic distance from each point to the disc of radius ``stop`` about each.
 
-        ``C[i, j]`` is the minimum, over ``u`` = point ``i`` or a reflex vertex that sees
-        point ``j``, of ``d(i, u) + max(0, |u p_j| - stop)``: walk the geodesic to a place
-        that sees the target, then straight towards it until within ``stop``.  With
-        ``stop = 0`` this is the geodesic distance.
+        ``C[i, j]`` is the length of a shortest path in ``F`` from point ``i`` to a point of
+        ``F`` within ``stop`` of point ``j`` (for discs of radius ``r``, ``stop = 2r``: the
+        first contact).  With ``stop = 0`` this is the geodesic distance.
+
+        Such a path bends only at reflex vertices, and its last segment, from ``u`` (point
+        ``i`` or its last reflex vertex), ends on the circle of radius ``stop`` about
+        ``p_j`` (or at ``u`` when ``u`` is already within reach) at the circle point
+        closest to ``u`` among those ``u`` sees: the radial point ``p_j + stop (u - p_j) /
+        |u - p_j|`` when visible, otherwise an end of a visible arc, where the circle
+        crosses the boundary of ``F`` (an end on a shadow ray behind a reflex vertex ``w``
+        is reached as well by bending at ``w``).  So ``C[i, j] = min_u d(i, u) +
+        reach(u, j)`` with ``reach`` the shortest visible of those candidates.  Where the
+        disc lies inside ``F`` only the radial point can be an end (the circle meets no
+        boundary), and it is visible exactly when ``p_j`` is.
         """
         if stop == 0:
             return self.distances
         return self._pair_matrix(stop=stop)
 
+    def _reach(self, stop: float) -> _Reach:
+        """The last legs into the discs of radius ``stop``, from every reflex vertex."""
+        cached = self._reach_cache.get(stop)
+        if cached is not None:
+            return cached
+        n = self.n_points
+        g = self.graph
+        last = np.maximum(self.to_reflex_direct - stop, 0.0)
+        near = np.zeros(n, dtype=bool)
+        ends: dict[int, NDArray[np.float64]] = {}
+        if n and not self.fs.is_empty:
+            clearance = shapely.distance(self.fs.polygon.boundary, shapely.points(self.points))
+            # Rounding may put a disc that only touches the boundary among the near ones:
+            # harmless, they are computed exactly too.
+            near = clearance < stop * (1 + 1e-9)
+        idx = np.flatnonzero(near)
+        r = len(g.nodes)
+        if len(idx) and r:
+            tj = np.repeat(idx, r)
+            length, end = self._reach_many(
+                np.tile(g.points, (len(idx), 1)), np.tile(g.nodes, len(idx)), tj, stop
+            )
+            last[idx] = length.reshape(len(idx), r)
+            for k, j in enumerate(idx.tolist()):
+                ends[j] = end[k * r : (k + 1) * r]
+        last.setflags(write=False)
+        out = _Reach(stop=stop, last=last, near=near, ends=ends)
+        self._reach_cache[stop] = out
+        return out
+
+    def _rims(self, targets: NDArray[np.int64], stop: float) -> list[NDArray[np.float64]]:
+        """Where the circle of radius ``stop`` about each target crosses the boundary of F.
+
+        Each crossing is moved inside ``F`` by a rounding margin (along its edge's inner
+        normal) and kept only if it is then in ``F``; shape (K, 2) per target.
+        """
+        fs = self.fs
+        a = fs.vertices
+        d = fs.vertices[fs.nxt] - a
+        dd = np.einsum("ij,ij->i", d, d)
+        ln = np.sqrt(dd)
+        ok = dd > 0
+        inner = np.zeros_like(d)
+        inner[ok] = np.column_stack([-d[ok, 1], d[ok, 0]]) / ln[ok, None]
+        span = np.ptp(a, axis=0).max() if len(a) else 1.0
+        margin = 1e-11 * max(float(span), stop)
+        out: list[NDArray[np.float64]] = []
+        for j in targets.tolist():
+            f = a - self.points[j]
+            b = np.einsum("ij,ij->i", f, d)
+            c = np.einsum("ij,ij->i", f, f) - stop * stop
+            disc = b * b - dd * c
+            hit = ok & (disc >= 0)
+            root = np.sqrt(np.where(hit, disc, 0.0))
+            pts = []
+            for sign in (-1.0, 1.0):
+                t = np.divide(-b + sign * root, dd, out=np.full_like(b, -1.0), where=hit)
+                on = hit & (t >= 0) & (t <= 1)
+                pts.append(a[on] + t[on, None] * d[on] + margin * inner[on])
+            cand = np.concatenate(pts)
+            if len(cand):
+                cand = cand[shapely.covers(fs.polygon, shapely.points(cand))]
+            out.append(cand)
+        return out
+
+    def _reach_many(
+        self,
+        src: NDArray[np.float64],
+        src_vertex: NDArray[np.int64] | None,
+        tj: NDArray[np.int64],
+        stop: float,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Shortest straight leg from each ``src`` into the disc of radius ``stop`` about
+        point ``tj``, seen from ``src``: lengths (S,) (inf: none) and end points (S, 2).
+
+        ``src_vertex``: vertex index of each source when it is a vertex of ``F`` (-1 or
+        None otherwise).  See :meth:`contact_distances` for why the candidates suffice.
+        """
+        fs = self.fs
+        sv = np.full(len(src), -1, dtype=np.int64) if src_vertex is None else src_vertex
+        pj = self.points[tj]
+        gap = np.hypot(*(src - pj).T)
+        length = np.full(len(src), np.inf)
+        end = src.copy()
+        inside = gap <= stop
+        length[inside] = 0.0
+        rest = np.flatnonzero(~inside)
+        if len(rest):
+            radial = pj[rest] + (src[rest] - pj[rest]) * (stop / gap[rest])[:, None]
+            in_f = shapely.covers(fs.polygon, shapely.points(radial))
+            cand = rest[in_f]
+            vis = segments_visible(fs, src[cand], radial[in_f], sv[cand], None)
+            hit = cand[vis]
+            length[hit] = gap[hit] - stop
+            end[hit] = radial[in_f][vis]
+            todo = rest[~np.isfinite(length[rest])]
+        else:
+            todo = rest
+        if not len(todo):
+            return length, end
+        targets, inverse = np.unique(tj[todo], return_inverse=True)
+        rims = self._rims(targets, stop)
+        sizes = np.array([len(rim) for rim in rims], dtype=np.int64)
+        counts = sizes[inverse]
+        if not counts.sum():
+            return length, end
+        owner = np.repeat(todo, counts)
+        # Row of each (source, candidate) pair in the stacked rims of all targets.
+        start = (np.cumsum(sizes) - sizes)[inverse]
+        offset = np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
+        pts = np.concatenate(rims)[np.repeat(start, counts) + offset]
+        vis = segments_visible(fs, src[owner], pts, sv[owner], None)
+        lens = np.where(vis, np.hypot(*(src[owner] - pts).T), np.inf)
+        # The shortest visible candidate of each source: sort by (source, length).
+        order = np.lexsort((lens, owner))
+        owner, lens, pts = owner[order], lens[order], pts[order]
+        first = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+        best = first[np.isfinite(lens[first])]
+        length[owner[best]] = lens[best]
+        end[owner[best]] = pts[best]
+        return length, end
+
     def _pair_matrix(self, stop: float) -> NDArray[np.float64]:
         n = self.n_points
-        last = np.maximum(self.to_reflex_direct - stop, 0.0)
+        reach = self._reach(stop) if stop > 0 else None
+        last = reach.last if reach is not None else self.to_reflex_direct
         via = min_plus(self.to_reflex, last.T)
         eu = np.hypot(*(self.points[:, None, :] - self.points[None, :, :]).transpose(2, 0, 1))
         out = via.copy()
@@ -261,6 +396,18 @@ class GeodesicOracle:
         iu, ju, direct = iu[vis], ju[vis], direct[vis]
         out[iu, ju] = np.minimum(out[iu, ju], direct)
         out[ju, iu] = np.minimum(out[ju, iu], direct)
+        if reach is not None:
+            # A target whose disc meets the boundary may be reached straight from a robot
+            # that does not see it (the straight leg above is one candidate among several).
+            near = np.flatnonzero(reach.near)
+            col = eu[:, near]
+            need = out[:, near] > np.maximum(col - stop, 0.0) + 1e-12 * col
+            need[near, np.arange(len(near))] = False
+            src, k = np.nonzero(need)
+            if len(src):
+                tj = near[k]
+                length, _ = self._reach_many(self.points[src], None, tj, stop)
+                out[src, tj] = np.minimum(out[src, tj], length)
         if stop == 0:
             # Both triangles come from separate min-plus sums; make rounding symmetric too.
             out = np.minimum(out, out.T)
@@ -287,9 +434,11 @@ class GeodesicOracle:
         ii = np.asarray(i, dtype=np.int64).ravel()
         jj = np.asarray(j, dtype=np.int64).ravel()
         out = np.full(len(ii), np.inf)
+        reach = self._reach(stop) if stop > 0 else None
+        table = reach.last if reach is not None else self.to_reflex_direct
         for s in range(0, len(ii), 4096):
             a, b = ii[s : s + 4096], jj[s : s + 4096]
-            last = np.maximum(self.to_reflex_direct[b] - stop, 0.0)
+            last = table[b]
             if last.shape[1]:
                 out[s : s + 4096] = (self.to_reflex[a] + last).min(axis=1)
         eu = np.hypot(*(self.points[ii] - self.points[jj]).T)
@@ -298,6 +447,11 @@ class GeodesicOracle:
         idx = np.flatnonzero(need)
         vis = self.direct_visible(ii[idx], jj[idx])
         out[idx[vis]] = direct[idx[vis]]
+        if reach is not None:
+            idx = np.flatnonzero(reach.near[jj] & (out > direct + 1e-12 * eu) & (ii != jj))
+            if len(idx):
+                length, _ = self._reach_many(self.points[ii[idx]], None, jj[idx], stop)
+                out[idx] = np.minimum(out[idx], length)
         out[ii == jj] = 0.0
         return out
 
@@ -311,6 +465,9 @@ class GeodesicOracle:
         pi, pj = self.points[i], self.points[j]
         g = self.graph
         eu = float(np.hypot(*(pj - pi)))
+        reach = self._reach(stop) if stop > 0 else None
+        if reach is not None and reach.near[j]:
+            return self._path_to_rim(i, j, reach)
         last = np.maximum(self.to_reflex_direct[j] - stop, 0.0)
         via = self.to_reflex[i] + last
         best_via = float(via.min()) if len(via) else np.inf
@@ -323,6 +480,51 @@ class GeodesicOracle:
         u = int(np.argmin(self.to_reflex_direct[i] + g.dist[:, w]))
         chain = g.points[g.node_path(u, w)]
         return _towards(np.vstack([pi[None, :], chain]), pj, stop)
+
+    def _path_to_rim(self, i: int, j: int, reach: _Reach) -> NDArray[np.float64]:
+        """:meth:`path` to a target whose disc meets the boundary of ``F``."""
+        pi = self.points[i]
+        g = self.graph
+        if i == j:
+            return pi[None, :].copy()
+        length, end = self._reach_many(pi[None, :], None, np.array([j]), reach.stop)
+        via = self.to_reflex[i] + reach.last[j]
+        best_via = float(via.min()) if len(via) else np.inf
+        if length[0] <= best_via:
+            if not np.isfinite(length[0]):
+                raise ValueError(f"point {j} is unreachable from point {i}")
+            return _dedup(np.array([pi, end[0]]))
+        w = int(np.argmin(via))
+        u = int(np.argmin(self.to_reflex_direct[i] + g.dist[:, w]))
+        chain = g.points[g.node_path(u, w)]
+        return _dedup(np.vstack([pi[None, :], chain, reach.ends[j][w][None, :]]))
+
+
+@dataclass(frozen=True, eq=False)
+class _Reach:
+    """Last legs into the discs of radius ``stop`` about an oracle's points.
+
+    Attributes
+    ----------
+    last : ndarray of shape (N, R), float64
+        Length of the shortest straight leg from each reflex vertex into each point's disc
+        (inf: none is seen).
+    near : ndarray of shape (N,), bool
+        The disc meets the boundary of ``F`` (elsewhere ``last`` is the radial leg).
+    ends : dict of int -> ndarray of shape (R, 2)
+        For near points, where each of those legs ends.
+    """
+
+    stop: float
+    last: NDArray[np.float64]
+    near: NDArray[np.bool_]
+    ends: dict[int, NDArray[np.float64]]
+
+
+def _dedup(pts: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The polyline without repeated consecutive points."""
+    keep = np.r_[True, np.any(pts[1:] != pts[:-1], axis=1)]
+    return pts[keep]
 
 
 def _towards(
