@@ -141,10 +141,18 @@ def test_invalid_domains_name_the_offender(outer, holes, match: str) -> None:
     _raises(match, outer, holes)
 
 
-def test_enclosed_pocket_is_rejected() -> None:
+def test_enclosed_pocket_is_rejected_naming_its_holes() -> None:
     # Three holes touching pairwise at points enclose a pocket: the interior is disconnected.
     holes = [[(2, 2), (4, 2), (3, 3)], [(4, 2), (6, 2), (5, 3)], [(3, 3), (5, 3), (4, 5)]]
-    _raises(r"^domain is not a valid polygon: Interior is disconnected", SQ, holes)
+    _raises(r"^holes 0, 1 and 2 touch one another all round a pocket .* at \(4, 2\.", SQ, holes)
+    # Four rectangles, each touching the next at a corner, round the square (2, 3)-(6, 7).
+    ring = [
+        [(2, 2), (6, 2), (6, 3), (2, 3)],
+        [(6, 3), (7, 3), (7, 7), (6, 7)],
+        [(2, 7), (6, 7), (6, 8), (2, 8)],
+        [(1, 3), (2, 3), (2, 7), (1, 7)],
+    ]
+    _raises(r"^holes 0, 1, 2 and 3 touch .* at \(4, 5\) that nothing outside", SQ, ring)
 
 
 @pytest.mark.parametrize(

@@ -227,8 +227,28 @@ def _validate(outer: NDArray[np.float64], holes: list[NDArray[np.float64]]) -> P
     poly = Polygon(outer, holes)
     reason = shapely.is_valid_reason(poly)
     if reason != "Valid Geometry":
+        if reason.startswith("Interior is disconnected"):
+            _raise_for_pocket(shell, hole_polys)
         raise InvalidDomainError(f"domain is not a valid polygon: {reason}")
     return poly
+
+
+def _raise_for_pocket(shell: Polygon, holes: list[Polygon]) -> None:
+    """Name the holes that, touching one another at points, enclose free space."""
+    parts = shell.difference(shapely.union_all(holes))
+    pieces = sorted(getattr(parts, "geoms", [parts]), key=lambda g: -g.area)
+    for pocket in pieces[1:]:
+        rim = pocket.boundary
+        around = [k for k, h in enumerate(holes) if h.boundary.intersection(rim).length > 0]
+        if not around:
+            continue
+        pt = pocket.representative_point()
+        names = ", ".join(str(k) for k in around[:-1]) + f" and {around[-1]}"
+        raise InvalidDomainError(
+            f"holes {names} touch one another all round a pocket of free space at "
+            f"({pt.x:.6g}, {pt.y:.6g}) that nothing outside can reach; merge them with "
+            "the pocket into one hole, or leave a gap"
+        )
 
 
 def _where(ring: LinearRing) -> str:
