@@ -278,6 +278,28 @@ def test_contact_distance_is_the_distance_to_the_disc_round_a_corner() -> None:
     assert want <= sampled <= want + 1e-4
 
 
+# A hole with a 28-degree notch: its apex (10, 10) is an acute convex corner of F.
+NOTCH = Domain(
+    [(0, 0), (20, 0), (20, 20), (0, 20)],
+    [[(8, 8), (12, 8), (12, 14), (11, 14), (10, 10), (9, 14), (8, 14)]],
+)
+
+
+@pytest.mark.parametrize("eps", [0.0, 1e-13, 1e-10])
+def test_contact_through_an_acute_corner_on_the_circle(eps: float) -> None:
+    # The sleeper is 3 - eps below the apex, the waker in the notch above it: the apex is
+    # within reach and in sight, and the circle of radius 3 passes (almost) through it,
+    # where no crossing point moved inside F survives.  The way round the hole is 6.98.
+    pts = np.array([(10.3, 13.0), (10.0, 7.0 + eps)])
+    oracle = GeodesicOracle(NOTCH.free_space(0.0), pts)
+    want = math.hypot(0.3, 3.0)
+    assert oracle.contact_distances(3.0)[0, 1] == pytest.approx(want, rel=1e-9)
+    assert oracle.pair_distances([0], [1], 3.0)[0] == pytest.approx(want, rel=1e-9)
+    path = oracle.path(0, 1, stop=3.0)
+    assert _path_length(path) == pytest.approx(want, rel=1e-9)
+    assert math.hypot(*(path[-1] - pts[1])) <= 3.0
+
+
 @S.fast(40)
 @given(S.scenes(min_points=2, max_points=5), st.sampled_from([0.05, 0.5, 2.0]))
 def test_contact_distance_is_at_most_the_distance_to_any_point_of_the_disc(

@@ -287,11 +287,19 @@ class GeodesicOracle:
         self._reach_cache[stop] = out
         return out
 
-    def _rims(self, targets: NDArray[np.int64], stop: float) -> list[NDArray[np.float64]]:
-        """Where the circle of radius ``stop`` about each target crosses the boundary of F.
+    def _rims(
+        self, targets: NDArray[np.int64], stop: float
+    ) -> list[tuple[NDArray[np.float64], NDArray[np.int64]]]:
+        """Points of ``F`` on the boundary of each target's disc of radius ``stop``.
 
-        Each crossing is moved inside ``F`` by a rounding margin (along its edge's inner
-        normal) and kept only if it is then in ``F``; shape (K, 2) per target.
+        Where the circle crosses an edge of ``F``, and the vertices of ``F`` within
+        ``stop`` (the circle may pass through a convex corner, where no crossing moved
+        inside survives).  A crossing is moved inside both ``F`` and the disc by a
+        rounding margin (along the bisector of its edge's inner normal and the direction
+        to the target) and kept only if it is then in ``F`` and within ``stop``.
+
+        Returns, per target, the points (K, 2) and their vertex indices (K,), -1 for
+        crossings.
         """
         fs = self.fs
         a = fs.vertices
@@ -303,9 +311,10 @@ class GeodesicOracle:
         inner[ok] = np.column_stack([-d[ok, 1], d[ok, 0]]) / ln[ok, None]
         span = np.ptp(a, axis=0).max() if len(a) else 1.0
         margin = 1e-11 * max(float(span), stop)
-        out: list[NDArray[np.float64]] = []
+        out: list[tuple[NDArray[np.float64], NDArray[np.int64]]] = []
         for j in targets.tolist():
-            f = a - self.points[j]
+            pj = self.points[j]
+            f = a - pj
             b = np.einsum("ij,ij->i", f, d)
             c = np.einsum("ij,ij->i", f, f) - stop * stop
             disc = b * b - dd * c
@@ -315,11 +324,24 @@ class GeodesicOracle:
             for sign in (-1.0, 1.0):
                 t = np.divide(-b + sign * root, dd, out=np.full_like(b, -1.0), where=hit)
                 on = hit & (t >= 0) & (t <= 1)
-                pts.append(a[on] + t[on, None] * d[on] + margin * inner[on])
+                x = a[on] + t[on, None] * d[on]
+                toward = pj - x
+                toward /= np.maximum(np.hypot(*toward.T), 1e-300)[:, None]
+                way = inner[on] + toward
+                way /= np.maximum(np.hypot(*way.T), 1e-300)[:, None]
+                pts.append(x + margin * way)
             cand = np.concatenate(pts)
             if len(cand):
-                cand = cand[shapely.covers(fs.polygon, shapely.points(cand))]
-            out.append(cand)
+                keep = shapely.covers(fs.polygon, shapely.points(cand))
+                keep &= np.hypot(*(cand - pj).T) <= stop
+                cand = cand[keep]
+            corner = np.flatnonzero(np.hypot(*(a - pj).T) <= stop)
+            out.append(
+                (
+                    np.concatenate([cand, a[corner]]),
+                    np.concatenate([np.full(len(cand), -1, dtype=np.int64), corner]),
+                )
+            )
         return out
 
     def _reach_many(
@@ -359,7 +381,7 @@ class GeodesicOracle:
             return length, end
         targets, inverse = np.unique(tj[todo], return_inverse=True)
         rims = self._rims(targets, stop)
-        sizes = np.array([len(rim) for rim in rims], dtype=np.int64)
+        sizes = np.array([len(rim) for rim, _ in rims], dtype=np.int64)
         counts = sizes[inverse]
         if not counts.sum():
             return length, end
@@ -367,8 +389,10 @@ class GeodesicOracle:
         # Row of each (source, candidate) pair in the stacked rims of all targets.
         start = (np.cumsum(sizes) - sizes)[inverse]
         offset = np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
-        pts = np.concatenate(rims)[np.repeat(start, counts) + offset]
-        vis = segments_visible(fs, src[owner], pts, sv[owner], None)
+        row = np.repeat(start, counts) + offset
+        pts = np.concatenate([rim for rim, _ in rims])[row]
+        pv = np.concatenate([vertex for _, vertex in rims])[row]
+        vis = segments_visible(fs, src[owner], pts, sv[owner], pv)
         lens = np.where(vis, np.hypot(*(src[owner] - pts).T), np.inf)
         # The shortest visible candidate of each source: sort by (source, length).
         order = np.lexsort((lens, owner))
@@ -458,9 +482,11 @@ class GeodesicOracle:
     def path(self, i: int, j: int, stop: float = 0.0) -> NDArray[np.float64]:
         """A shortest path from point ``i`` towards point ``j``, as a polyline of shape (K, 2).
 
-        With ``stop > 0`` the path ends at the first point within ``stop`` of point ``j`` on
-        the straight last leg (see :meth:`contact_distances`).  ``K >= 2`` unless the
-        path is empty (``K = 1``: already within reach).
+        With ``stop > 0`` it is a shortest path to the disc of radius ``stop`` about point
+        ``j`` (see :meth:`contact_distances`): it ends on the circle (at the radial point of
+        its last straight leg, or where the circle meets a wall of ``F``), or earlier when
+        it starts within reach.  ``K >= 2`` unless the path is empty (``K = 1``: already
+        within reach).
         """
         pi, pj = self.points[i], self.points[j]
         g = self.graph
