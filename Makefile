@@ -26,9 +26,9 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 bench: $(STAMP)
-	# extremitypathfinder (the baseline) pins numpy<2 but runs on numpy 2: no deps, then numba.
+	# extremitypathfinder (the baseline) pins numpy<2 but runs on numpy 2: no deps (numba,
+	# which it uses when importable, is one of ours).
 	$(BIN)/pip install --quiet --no-deps extremitypathfinder
-	$(BIN)/pip install --quiet numba
 	$(BIN)/python benchmarks/bench_geodesic.py
 	$(BIN)/python benchmarks/bench_spanner.py
 	$(BIN)/python benchmarks/bench_cfa.py
