@@ -218,6 +218,7 @@ class GeodesicOracle:
         #: (N, R) geodesic distance from each point to each reflex vertex.
         self.to_reflex = to_reflex
         self._reach_cache: dict[float, _Reach] = {}
+        self._rim_cache: dict[float, dict[int, tuple[NDArray[np.float64], NDArray[np.int64]]]] = {}
 
     @property
     def n_points(self) -> int:
@@ -311,8 +312,10 @@ class GeodesicOracle:
         inner[ok] = np.column_stack([-d[ok, 1], d[ok, 0]]) / ln[ok, None]
         span = np.ptp(a, axis=0).max() if len(a) else 1.0
         margin = 1e-11 * max(float(span), stop)
-        out: list[tuple[NDArray[np.float64], NDArray[np.int64]]] = []
+        cache = self._rim_cache.setdefault(stop, {})
         for j in targets.tolist():
+            if j in cache:
+                continue
             pj = self.points[j]
             f = a - pj
             b = np.einsum("ij,ij->i", f, d)
@@ -336,13 +339,11 @@ class GeodesicOracle:
                 keep &= np.hypot(*(cand - pj).T) <= stop
                 cand = cand[keep]
             corner = np.flatnonzero(np.hypot(*(a - pj).T) <= stop)
-            out.append(
-                (
-                    np.concatenate([cand, a[corner]]),
-                    np.concatenate([np.full(len(cand), -1, dtype=np.int64), corner]),
-                )
+            cache[j] = (
+                np.concatenate([cand, a[corner]]),
+                np.concatenate([np.full(len(cand), -1, dtype=np.int64), corner]),
             )
-        return out
+        return [cache[j] for j in targets.tolist()]
 
     def _reach_many(
         self,
@@ -489,7 +490,6 @@ class GeodesicOracle:
         within reach).
         """
         pi, pj = self.points[i], self.points[j]
-        g = self.graph
         eu = float(np.hypot(*(pj - pi)))
         reach = self._reach(stop) if stop > 0 else None
         if reach is not None and reach.near[j]:
@@ -502,15 +502,18 @@ class GeodesicOracle:
             return _towards(np.array([pi]), pj, stop)
         if not np.isfinite(best_via):
             raise ValueError(f"point {j} is unreachable from point {i}")
-        w = int(np.argmin(via))
+        return _towards(self.path_to_node(i, int(np.argmin(via))), pj, stop)
+
+    def path_to_node(self, i: int, w: int) -> NDArray[np.float64]:
+        """A shortest path from point ``i`` to reflex node ``w`` (an index into
+        ``graph.nodes``), as a polyline of shape (K, 2) without repeated points."""
+        g = self.graph
         u = int(np.argmin(self.to_reflex_direct[i] + g.dist[:, w]))
-        chain = g.points[g.node_path(u, w)]
-        return _towards(np.vstack([pi[None, :], chain]), pj, stop)
+        return _dedup(np.vstack([self.points[i][None, :], g.points[g.node_path(u, w)]]))
 
     def _path_to_rim(self, i: int, j: int, reach: _Reach) -> NDArray[np.float64]:
         """:meth:`path` to a target whose disc meets the boundary of ``F``."""
         pi = self.points[i]
-        g = self.graph
         if i == j:
             return pi[None, :].copy()
         length, end = self._reach_many(pi[None, :], None, np.array([j]), reach.stop)
@@ -521,9 +524,7 @@ class GeodesicOracle:
                 raise ValueError(f"point {j} is unreachable from point {i}")
             return _dedup(np.array([pi, end[0]]))
         w = int(np.argmin(via))
-        u = int(np.argmin(self.to_reflex_direct[i] + g.dist[:, w]))
-        chain = g.points[g.node_path(u, w)]
-        return _dedup(np.vstack([pi[None, :], chain, reach.ends[j][w][None, :]]))
+        return _dedup(np.vstack([self.path_to_node(i, w), reach.ends[j][w][None, :]]))
 
 
 @dataclass(frozen=True, eq=False)
@@ -557,13 +558,13 @@ def _towards(
     prefix: NDArray[np.float64], target: NDArray[np.float64], stop: float
 ) -> NDArray[np.float64]:
     """Append the straight leg from ``prefix[-1]`` towards ``target``, ending ``stop`` short."""
-    pts = [p for k, p in enumerate(prefix) if k == 0 or not np.array_equal(p, prefix[k - 1])]
+    pts = _dedup(np.asarray(prefix, dtype=np.float64))
     start = pts[-1]
     gap = float(np.hypot(*(target - start)))
-    if gap > stop:
-        end = target if stop == 0 else start + (target - start) * ((gap - stop) / gap)
-        pts.append(end)
-    return np.array(pts, dtype=np.float64)
+    if gap <= stop:
+        return pts
+    end = target if stop == 0 else start + (target - start) * ((gap - stop) / gap)
+    return np.vstack([pts, end[None, :]])
 
 
 def shortest_path(fs: FreeSpace, p: ArrayLike, q: ArrayLike) -> NDArray[np.float64]:

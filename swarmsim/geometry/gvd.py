@@ -823,9 +823,7 @@ class VisibilityOracle:
         if via == _DIRECT:
             seq = [a, col.wake[i]]
         else:
-            g = self.geodesic.graph
-            u = int(np.argmin(self.geodesic.to_reflex_direct[i] + g.dist[:, via]))
-            seq = [a, *g.points[g.node_path(u, via)], col.wake[i]]
+            seq = [*self.geodesic.path_to_node(i, via), col.wake[i]]
         out = [seq[0]]
         for q in seq[1:]:
             if not np.array_equal(q, out[-1]):
