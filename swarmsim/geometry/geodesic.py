@@ -276,13 +276,20 @@ class GeodesicOracle:
         idx = np.flatnonzero(near)
         r = len(g.nodes)
         if len(idx) and r:
-            tj = np.repeat(idx, r)
-            length, end = self._reach_many(
-                np.tile(g.points, (len(idx), 1)), np.tile(g.nodes, len(idx)), tj, stop
-            )
-            last[idx] = length.reshape(len(idx), r)
+            # Where a reflex vertex sees the target, the radial leg is already the shortest
+            # (no point of the disc is nearer than the radial point): only the others need
+            # the other candidates.
+            pj = self.points[idx]
+            gap = np.hypot(*(g.points[None, :, :] - pj[:, None, :]).transpose(2, 0, 1))
+            scale = np.minimum(stop / np.where(gap > 0, gap, 1.0), 1.0)
+            end = pj[:, None, :] + (g.points[None, :, :] - pj[:, None, :]) * scale[:, :, None]
+            k, v = np.nonzero(~np.isfinite(last[idx]))
+            if len(k):
+                length, far = self._reach_many(g.points[v], g.nodes[v], idx[k], stop)
+                last[idx[k], v] = length
+                end[k, v] = far
             for k, j in enumerate(idx.tolist()):
-                ends[j] = end[k * r : (k + 1) * r]
+                ends[j] = end[k]
         last.setflags(write=False)
         out = _Reach(stop=stop, last=last, near=near, ends=ends)
         self._reach_cache[stop] = out
@@ -351,12 +358,15 @@ class GeodesicOracle:
         src_vertex: NDArray[np.int64] | None,
         tj: NDArray[np.int64],
         stop: float,
+        bound: NDArray[np.float64] | None = None,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Shortest straight leg from each ``src`` into the disc of radius ``stop`` about
         point ``tj``, seen from ``src``: lengths (S,) (inf: none) and end points (S, 2).
 
-        ``src_vertex``: vertex index of each source when it is a vertex of ``F`` (-1 or
-        None otherwise).  See :meth:`contact_distances` for why the candidates suffice.
+        ``src_vertex``: the reflex vertex each source is (then only legs tangent at it
+        count: a shortest path bends there only so), or None for points.  ``bound``:
+        legs no shorter than this (S,) are not looked for (they cannot improve a known
+        path).  See :meth:`contact_distances` for why the candidates suffice.
         """
         fs = self.fs
         sv = np.full(len(src), -1, dtype=np.int64) if src_vertex is None else src_vertex
@@ -366,7 +376,13 @@ class GeodesicOracle:
         end = src.copy()
         inside = gap <= stop
         length[inside] = 0.0
-        rest = np.flatnonzero(~inside)
+        live = ~inside
+        if bound is not None:  # every candidate is at least gap - stop long
+            live &= gap - stop < bound
+        rest = live.copy()
+        if src_vertex is not None:
+            rest &= tangent_at(fs, sv, pj - src)
+        rest = np.flatnonzero(rest)
         if len(rest):
             radial = pj[rest] + (src[rest] - pj[rest]) * (stop / gap[rest])[:, None]
             in_f = shapely.covers(fs.polygon, shapely.points(radial))
@@ -375,9 +391,7 @@ class GeodesicOracle:
             hit = cand[vis]
             length[hit] = gap[hit] - stop
             end[hit] = radial[in_f][vis]
-            todo = rest[~np.isfinite(length[rest])]
-        else:
-            todo = rest
+        todo = np.flatnonzero(live & ~np.isfinite(length))
         if not len(todo):
             return length, end
         targets, inverse = np.unique(tj[todo], return_inverse=True)
@@ -393,8 +407,14 @@ class GeodesicOracle:
         row = np.repeat(start, counts) + offset
         pts = np.concatenate([rim for rim, _ in rims])[row]
         pv = np.concatenate([vertex for _, vertex in rims])[row]
-        vis = segments_visible(fs, src[owner], pts, sv[owner], pv)
-        lens = np.where(vis, np.hypot(*(src[owner] - pts).T), np.inf)
+        lens = np.hypot(*(src[owner] - pts).T)
+        keep = np.ones(len(owner), dtype=bool)
+        if bound is not None:
+            keep &= lens < bound[owner]
+        if src_vertex is not None:
+            keep &= tangent_at(fs, sv[owner], pts - src[owner])
+        keep[keep] = segments_visible(fs, src[owner[keep]], pts[keep], sv[owner[keep]], pv[keep])
+        lens = np.where(keep, lens, np.inf)
         # The shortest visible candidate of each source: sort by (source, length).
         order = np.lexsort((lens, owner))
         owner, lens, pts = owner[order], lens[order], pts[order]
@@ -431,7 +451,7 @@ class GeodesicOracle:
             src, k = np.nonzero(need)
             if len(src):
                 tj = near[k]
-                length, _ = self._reach_many(self.points[src], None, tj, stop)
+                length, _ = self._reach_many(self.points[src], None, tj, stop, out[src, tj])
                 out[src, tj] = np.minimum(out[src, tj], length)
         if stop == 0:
             # Both triangles come from separate min-plus sums; make rounding symmetric too.
@@ -475,7 +495,7 @@ class GeodesicOracle:
         if reach is not None:
             idx = np.flatnonzero(reach.near[jj] & (out > direct + 1e-12 * eu) & (ii != jj))
             if len(idx):
-                length, _ = self._reach_many(self.points[ii[idx]], None, jj[idx], stop)
+                length, _ = self._reach_many(self.points[ii[idx]], None, jj[idx], stop, out[idx])
                 out[idx] = np.minimum(out[idx], length)
         out[ii == jj] = 0.0
         return out
