@@ -279,17 +279,18 @@ class GeodesicOracle:
             # Where a reflex vertex sees the target, the radial leg is already the shortest
             # (no point of the disc is nearer than the radial point): only the others need
             # the other candidates.
-            pj = self.points[idx]
-            gap = np.hypot(*(g.points[None, :, :] - pj[:, None, :]).transpose(2, 0, 1))
-            scale = np.minimum(stop / np.where(gap > 0, gap, 1.0), 1.0)
-            end = pj[:, None, :] + (g.points[None, :, :] - pj[:, None, :]) * scale[:, :, None]
+            pj = self.points[idx][:, None, :]
+            rel = g.points[None, :, :] - pj
+            gap = np.hypot(rel[..., 0], rel[..., 1])
+            radial = pj + rel * (stop / np.where(gap > 0, gap, 1.0))[..., None]
+            end = np.where((gap <= stop)[..., None], g.points[None, :, :], radial)
             k, v = np.nonzero(~np.isfinite(last[idx]))
             if len(k):
                 length, far = self._reach_many(g.points[v], g.nodes[v], idx[k], stop)
                 last[idx[k], v] = length
                 end[k, v] = far
-            for k, j in enumerate(idx.tolist()):
-                ends[j] = end[k]
+            for row, j in enumerate(idx.tolist()):
+                ends[j] = end[row]
         last.setflags(write=False)
         out = _Reach(stop=stop, last=last, near=near, ends=ends)
         self._reach_cache[stop] = out
