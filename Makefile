@@ -30,6 +30,7 @@ bench: $(STAMP)
 	# which it uses when importable, is one of ours).
 	$(BIN)/pip install --quiet --no-deps extremitypathfinder
 	$(BIN)/python benchmarks/bench_geodesic.py
+	$(BIN)/python benchmarks/bench_contact.py
 	$(BIN)/python benchmarks/bench_spanner.py
 	$(BIN)/python benchmarks/bench_cfa.py
 	$(BIN)/python benchmarks/bench_exact.py
