@@ -1,11 +1,11 @@
 """The two freeze-tag metrics over a set of robots: geodesic contact and sight (GVD).
 
-*Geodesic* (GFTP): the waker walks a shortest path of the free space ``F`` to a place that
-sees the sleeper, then straight towards it until the two discs touch (centres ``2r`` apart;
-for point robots, until it stands on the sleeper).  For ``r = 0`` this is the exact
-geodesic distance.  *Visibility* (VFTP): the waker walks the shortest path of ``F`` to the
-first point from which the segment to the sleeper's centre lies in the domain ``P`` (the
-geodesic visibility distance, asymmetric).
+*Geodesic* (GFTP): the waker walks a shortest path of the free space ``F`` to the first
+point where the two discs touch (centres within ``2r``; for point robots, to the sleeper
+itself): the exact geodesic distance to that disc, see
+:meth:`~swarmsim.geometry.geodesic.GeodesicOracle.contact_distances`.  *Visibility* (VFTP):
+the waker walks the shortest path of ``F`` to the first point from which the segment to the
+sleeper's centre lies in the domain ``P`` (the geodesic visibility distance, asymmetric).
 
 A :class:`Metric` answers distances for whole matrices or selected pairs, and gives the leg
 (a polyline ending at the wake point) that realises a distance.
