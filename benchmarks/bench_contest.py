@@ -1,5 +1,6 @@
 """Planner ``best`` on the 30 problems of the 2017 freeze-tag contest, against the published
-makespans of /work/shared/benchmarks/hackathon2017/README.md.
+makespans of benchmarks/data/hackathon2017/README.md (the set is in the repository;
+``SWARMSIM_CONTEST_DIR`` names another folder holding a robots.mat and such a README).
 
 ``python benchmarks/bench_contest.py [--time-limit 20] [--problems 1 2 ...] [--seed 0]``
 prints a markdown table (every schedule is verified) and the average improvement over the
@@ -19,7 +20,11 @@ from pathlib import Path
 import swarmsim
 from swarmsim.contest import contest_problem
 
-SET_DIR = Path(os.environ.get("SWARMSIM_CONTEST_DIR", "/work/shared/benchmarks/hackathon2017"))
+SET_DIR = Path(
+    os.environ.get(
+        "SWARMSIM_CONTEST_DIR", Path(__file__).resolve().parent / "data" / "hackathon2017"
+    )
+)
 
 
 def published(readme: Path) -> dict[int, float | None]:

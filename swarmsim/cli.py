@@ -486,7 +486,7 @@ def _import_2017(args: argparse.Namespace) -> int:
     from swarmsim.io import write_text
     from swarmsim.scenario import scenario_to_toml
 
-    sc = contest_problem(args.problem_set, args.problem)
+    sc = contest_problem(args.problem_set, args.problem, what="--problem")
     out = args.out or f"contest2017-{args.problem}.toml"
     header = f"# {sc.description}\n# Imported from {Path(args.problem_set).name} by swarmsim.\n"
     write_text(out, header + scenario_to_toml(sc))
