@@ -19,7 +19,7 @@ from swarmsim.io import OutputError
 from swarmsim.render import RenderError, options_from_table, parse_size
 from swarmsim.render.frames import COLOURS, FrameRenderer, ramp
 from swarmsim.render.plots import plan_png, wake_depths, wake_times_png
-from swarmsim.render.video import gif_frame_rate, video_times, write_video
+from swarmsim.render.video import video_times, write_video
 from swarmsim.schedule import Leg, Route, Schedule
 from swarmsim.simulation.recording import Recording, RecordingError
 
@@ -296,13 +296,6 @@ def test_corrupt_recordings_are_refused() -> None:
 # -- videos ------------------------------------------------------------------------------
 
 
-def test_gif_frame_rate_is_whole_centiseconds() -> None:
-    assert gif_frame_rate(30) == (pytest.approx(100 / 3), 3)
-    assert gif_frame_rate(25) == (25.0, 4)
-    assert gif_frame_rate(100) == (50.0, 2)  # 1 cs frames are slowed down by viewers
-    assert gif_frame_rate(1) == (1.0, 100)
-
-
 def test_video_times_cover_the_run() -> None:
     ts, speed = video_times(np.linspace(0, 20, 50), fps=10, speedup=None)
     assert speed == pytest.approx(2.0)  # the whole run in about 10 s
@@ -317,23 +310,23 @@ def test_gif_reads_back(tmp_path: Path) -> None:
     out = tmp_path / "run.gif"
     info = write_video(rec, out, fps=30, size=(120, 90), speedup=2.0, progress=False)
     assert info["format"] == "gif"
-    assert info["fps"] == pytest.approx(100 / 3) and info["frame_duration_ms"] == 30
+    assert info["fps"] == 30 and info["frame_delays_cs"] == [3, 4]  # tests/test_gif_rate.py
     frames = iio.imread(out, index=None)
     assert frames.shape == (info["frames"], 90, 120, 3)
-    assert info["frames"] == len(video_times(rec.times, 100 / 3, 2.0)[0])
+    assert info["frames"] == len(video_times(rec.times, 30, 2.0)[0])
     assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).sum() > 1000
     with Image.open(out) as im:
         durations = []
         for k in range(getattr(im, "n_frames", 1)):
             im.seek(k)
             durations.append(im.info["duration"])
-    assert set(durations[:-1]) == {30}
-    assert durations[-1] == 30 + 1000  # the last picture held for 1 s
+    assert set(durations[:-1]) == {30, 40}
+    assert durations[-1] - 1000 in (30, 40)  # the last picture held for 1 s
     # The GIF's colours stay close to the rendered frames (a 256-colour palette).
     # ... at every frame: the delta frames (changed box, unchanged pixels transparent)
     # composite back to the rendered pictures.
     fr = FrameRenderer(rec, (120, 90), trail_time=0.3 * 2.0, flash_time=0.4 * 2.0)
-    ts = video_times(rec.times, 100 / 3, 2.0)[0]
+    ts = video_times(rec.times, 30, 2.0)[0]
     for k in (0, len(ts) // 3, len(ts) // 2, len(ts) - 1):
         ref = fr.frame_at(ts[k]).astype(int)
         assert np.abs(frames[k].astype(int) - ref).mean() < 3

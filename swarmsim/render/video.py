@@ -10,10 +10,15 @@ Timing: the video shows simulated time at ``speedup`` time units per video secon
 the whole run in about 10 s), sampled at the video's frame rate; positions between two
 recorded frames are interpolated.  The last picture is held for ``hold`` seconds.
 
-GIF frame durations are whole hundredths of a second, so a GIF's frame rate is
-``100 / d`` for a whole number ``d >= 2`` (browsers slow down shorter frames): the rate
-nearest the one asked for is used (30 -> 33.33 fps, 3 cs per frame) and reported in the
-returned ``fps``.  An MP4 needs an even width and height (yuv420p): an odd one is rounded up
+GIF frame delays are whole hundredths of a second (cs), so a fixed delay gives only the
+rates ``100 / d`` (30 fps asked would play at 33.3).  Instead frame ``k`` is shown from
+``round(100 k / fps)`` cs to ``round(100 (k + 1) / fps)`` cs (an error-diffusion sequence
+of delays; 30 fps: 3, 4, 3, 3, 4, 3, ... cs), so every frame is on screen within 5 ms of its
+time and ``n`` frames last ``E = round(100 n / fps)`` cs: their mean frame rate is
+``fps`` to within a factor ``1 +- 1 / (2 E)``, so within 1% from half a second on.
+Delays under 2 cs are slowed down to 10 cs by browsers, so above :data:`GIF_MAX_FPS` (50)
+a GIF is written at 50 fps (2 cs a frame), with a warning, and ``fps`` in the returned info
+says so.  An MP4 needs an even width and height (yuv420p): an odd one is rounded up
 and a warning logged; the size used is reported in ``size``.
 """
 
@@ -38,7 +43,14 @@ from swarmsim.render import RenderError, _positive, atomic_output, check_output,
 from swarmsim.render.frames import FrameRenderer, check_recording
 from swarmsim.simulation.recording import Recording
 
-__all__ = ["EXTENSIONS", "gif_frame_rate", "video_times", "write_video"]
+__all__ = [
+    "EXTENSIONS",
+    "GIF_MAX_FPS",
+    "gif_delays",
+    "gif_frame_rate",
+    "video_times",
+    "write_video",
+]
 
 log = logging.getLogger(__name__)
 
@@ -48,19 +60,40 @@ EXTENSIONS = (".mp4", ".gif")
 DEFAULT_LENGTH = 10.0
 #: The GIF palette index of transparent ("unchanged") pixels in delta frames.
 _CLEAR = 255
+#: The shortest GIF frame delay browsers play as written, in centiseconds; they slow
+#: shorter ones (0 and 1 cs) down to 10 cs.
+_GIF_MIN_DELAY = 2
+#: The longest delay the format holds (a 16-bit field), in centiseconds.
+_GIF_MAX_DELAY = 0xFFFF
+#: The highest frame rate a GIF can play: one frame every 2 cs.
+GIF_MAX_FPS = 100.0 / _GIF_MIN_DELAY
 
 
-def gif_frame_rate(fps: float) -> tuple[float, int]:
-    """The GIF frame rate nearest ``fps`` and its frame duration in centiseconds.
+def gif_frame_rate(fps: float) -> float:
+    """The frame rate a GIF is written at when ``fps`` is asked for.
 
-    GIF counts frame delays in hundredths of a second; delays under 2 cs are slowed down
-    by most viewers, so the rate is ``100 / d`` for a whole ``d >= 2``.
+    ``fps`` itself from 100/65535 (the longest delay the format holds) to
+    :data:`GIF_MAX_FPS`; outside, the nearest of these two limits.
 
-    >>> gif_frame_rate(30)
-    (33.333333333333336, 3)
+    >>> gif_frame_rate(30), gif_frame_rate(60)
+    (30.0, 50.0)
     """
-    d = max(2, round(100.0 / fps))
-    return 100.0 / d, d
+    return float(min(max(fps, 100.0 / _GIF_MAX_DELAY), GIF_MAX_FPS))
+
+
+def gif_delays(n: int, fps: float) -> NDArray[np.int64]:
+    """Delays (n,) int64 in centiseconds that play ``n`` frames at ``fps`` on average.
+
+    Frame ``k`` is shown from ``floor(100 k / fps + 1/2)`` cs on, so frame ``k`` starts
+    within half a centisecond of ``k / fps`` seconds and the delays are the two whole
+    numbers around ``100 / fps`` (error diffusion).  ``fps`` must be a rate a GIF can play
+    (see :func:`gif_frame_rate`).  Running time O(n).
+
+    >>> gif_delays(10, 30).tolist(), int(gif_delays(10, 30).sum())
+    ([3, 4, 3, 3, 4, 3, 3, 4, 3, 3], 33)
+    """
+    edges = np.floor(np.arange(n + 1, dtype=np.float64) * 100.0 / fps + 0.5).astype(np.int64)
+    return np.clip(np.diff(edges), _GIF_MIN_DELAY, _GIF_MAX_DELAY)
 
 
 def video_times(
@@ -116,8 +149,9 @@ def write_video(
     path : path
         The output; ``.mp4`` or ``.gif`` (case-insensitive) chooses the format.
     fps : float
-        Video frames per second (a GIF uses the nearest rate of whole-centisecond frames,
-        see :func:`gif_frame_rate`).
+        Video frames per second.  A GIF plays it on average with delays of two whole
+        centisecond lengths (see :func:`gif_delays`), at most :data:`GIF_MAX_FPS` (faster
+        asked: 50 fps, with a warning).
     size : (W, H) or "WxH"
         Frame size in pixels; odd sizes are rounded up to even for MP4 (with a warning).
     speedup : float, optional
@@ -136,7 +170,9 @@ def write_video(
     dict
         ``path``, ``format`` (``"mp4"`` or ``"gif"``), ``frames`` (in the file), ``fps``
         (used), ``requested_fps``, ``size`` ([W, H] used), ``speedup``, ``duration``
-        (video seconds), ``sim_duration`` (simulated time shown).
+        (video seconds), ``sim_duration`` (simulated time shown); for a GIF also
+        ``frame_delays_cs`` (the distinct frame delays used, in centiseconds, without the
+        hold).
 
     Raises
     ------
@@ -169,11 +205,17 @@ def write_video(
         recording = Recording.load(recording)
     rec = check_recording(recording)
     if kind == "gif":
-        fps_used, cs = gif_frame_rate(fps_req)
-        if abs(fps_used - fps_req) > 1e-9:
-            log.info("GIF frames last %d cs: %.4g fps instead of %.4g", cs, fps_used, fps_req)
+        fps_used = gif_frame_rate(fps_req)
+        if fps_used != fps_req:
+            log.warning(
+                "a GIF cannot play %.4g fps (frames of %d to %d cs): writing %.4g fps",
+                fps_req,
+                _GIF_MIN_DELAY,
+                _GIF_MAX_DELAY,
+                fps_used,
+            )
     else:
-        fps_used, cs = fps_req, 0
+        fps_used = fps_req
     ts, speed = video_times(np.asarray(rec.times), fps_used, speedup)
     opts = {"trail_time": 0.3 * speed, "flash_time": 0.4 * speed, **renderer_options}
     renderer = FrameRenderer(rec, (w, h), **opts)
@@ -194,10 +236,11 @@ def write_video(
             if kind == "mp4":
                 written = _write_mp4(tmp, frames, (w, h), fps_used, n_hold, bar)
             else:
+                delays = gif_delays(len(ts), fps_used)
                 written, total_cs = _write_gif(
-                    tmp, renderer, frames, (w, h), cs, round(hold_s * 100), bar
+                    tmp, renderer, frames, (w, h), delays, round(hold_s * 100), bar
                 )
-                info["frame_duration_ms"] = cs * 10
+                info["frame_delays_cs"] = sorted({int(d) for d in delays})
     finally:
         bar.close()
     info["frames"] = written
@@ -346,19 +389,26 @@ class _GifStream:
         self._flush()
         self.pending = (crop, offset, cs, clear)
 
-    def extend_last(self, cs: int) -> None:
-        if self.pending is not None:
-            crop, offset, d, clear = self.pending
-            self.pending = (crop, offset, d + cs, clear)
+    def extend_last(self, cs: int) -> int:
+        """Show the last frame ``cs`` centiseconds longer (up to the format's limit).
+
+        Returns the centiseconds added.
+        """
+        if self.pending is None:
+            return 0
+        crop, offset, d, clear = self.pending
+        added = min(cs, _GIF_MAX_DELAY - d)
+        self.pending = (crop, offset, d + added, clear)
+        return added
 
     def _flush(self) -> None:
         if self.pending is None:
             return
         crop, offset, cs, clear = self.pending
         im = Image.fromarray(np.ascontiguousarray(crop), "P")
-        # Duration in ms (the format's field holds at most 0xFFFF cs); disposal 1: keep
-        # the picture, the next frame is drawn over it.
-        params: dict[str, Any] = {"duration": min(cs, 0xFFFF) * 10, "disposal": 1}
+        # Duration in ms (Pillow writes ms // 10 cs); disposal 1: keep the picture, the
+        # next frame is drawn over it.
+        params: dict[str, Any] = {"duration": cs * 10, "disposal": 1}
         if clear:
             params["transparency"] = _CLEAR
         for chunk in GifImagePlugin.getdata(im, offset, **params):
@@ -375,10 +425,14 @@ def _write_gif(
     renderer: FrameRenderer,
     frames: Iterator[NDArray[np.uint8]],
     size: tuple[int, int],
-    cs: int,
+    delays: NDArray[np.int64],
     hold_cs: int,
     bar: Any,
 ) -> tuple[int, int]:
+    """Write the frames with their ``delays`` (cs), the last held ``hold_cs`` longer.
+
+    Returns the frames written and their total duration in centiseconds.
+    """
     t = renderer._times
     t0, t1 = float(t[0]), float(t[-1])
     palette = _palette(renderer, [t0 + (t1 - t0) * u for u in (0.0, 0.35, 0.7, 1.0)])
@@ -387,12 +441,11 @@ def _write_gif(
     total = 0
     with open(tmp, "wb", buffering=1 << 20) as fp:
         gif = _GifStream(fp, size, palette)
-        for frame in frames:
+        for frame, cs in zip(frames, delays.tolist(), strict=True):
             gif.add(quant(frame), cs)
             n += 1
             total += cs
             bar.update(1)
-        gif.extend_last(hold_cs)
-        total += hold_cs
+        total += gif.extend_last(hold_cs)
         gif.close()
     return n, total
