@@ -525,6 +525,49 @@ def test_only_render_imports_image_libraries() -> None:
     assert out.stdout.strip() == ""
 
 
+def test_render_helpers_live_in_their_own_modules() -> None:
+    import ast
+
+    import swarmsim.render as render
+    from swarmsim.render import errors, options, outputs
+
+    assert render.RenderError is errors.RenderError
+    assert render.parse_size is options.parse_size
+    assert render.options_from_table is options.options_from_table
+    assert render.check_output is outputs.check_output
+    # No module of the package imports back from the package's __init__.
+    folder = Path(render.__file__).parent
+    back = []
+    for path in sorted(folder.glob("*.py")):
+        if path.name == "__init__.py":
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module == "swarmsim.render":
+                back.append(path.name)
+            if isinstance(node, ast.Import) and any(
+                a.name == "swarmsim.render" for a in node.names
+            ):
+                back.append(path.name)
+    assert back == []
+    assert {p.name for p in folder.glob("*.py")} >= {"errors.py", "options.py", "outputs.py"}
+
+
+def test_check_output_checks_extension_and_folder(tmp_path: Path) -> None:
+    from swarmsim.render import check_output
+
+    assert check_output(tmp_path / "a.PNG", (".png",)) == tmp_path / "a.PNG"
+    with pytest.raises(RenderError, match=r"unknown output type \(\.jpg\); use one of \.png"):
+        check_output(tmp_path / "a.jpg", (".png",))
+    with pytest.raises(RenderError, match="no extension"):
+        check_output(tmp_path / "a", (".png",))
+    with pytest.raises(OutputError, match="does not exist"):
+        check_output(tmp_path / "missing" / "a.png", (".png",))
+    (tmp_path / "d.png").mkdir()
+    with pytest.raises(OutputError, match="is a folder"):
+        check_output(tmp_path / "d.png", (".png",))
+    assert _listing(tmp_path) == ["d.png"]
+
+
 def test_renders_a_real_simulation(tmp_path: Path) -> None:
     run = pytest.importorskip("swarmsim.simulation.run")
     import swarmsim

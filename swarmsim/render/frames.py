@@ -29,7 +29,8 @@ from numpy.typing import ArrayLike, NDArray
 from PIL import Image, ImageDraw, ImageFont
 
 from swarmsim.geometry.domain import Domain
-from swarmsim.render import RenderError, parse_size
+from swarmsim.render.errors import RenderError
+from swarmsim.render.options import parse_size
 from swarmsim.simulation.recording import Recording
 
 __all__ = ["COLOURS", "FrameRenderer", "Layout", "ramp"]
@@ -158,7 +159,11 @@ class Layout:
 # -- sprites (pixel offsets of shapes centred on a pixel) ---------------------------------
 
 
-def _disc_offsets(radius: float, width: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+#: A sprite's (dy, dx) pixel offsets: its outline, then its inside, each of shape (K, 2).
+_Offsets = tuple[NDArray[np.int64], NDArray[np.int64]]
+
+
+def _disc_offsets(radius: float, width: float) -> _Offsets:
     """(dy, dx) pixel offsets of a disc's outline ring and of its inside."""
     e = math.ceil(radius)
     dy, dx = np.mgrid[-e : e + 1, -e : e + 1]
@@ -169,7 +174,7 @@ def _disc_offsets(radius: float, width: float) -> tuple[NDArray[np.int64], NDArr
     return np.stack([dy[edge], dx[edge]], 1), np.stack([dy[fill], dx[fill]], 1)
 
 
-def _diamond_offsets(radius: float, width: float) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+def _diamond_offsets(radius: float, width: float) -> _Offsets:
     """(dy, dx) offsets of a diamond's outline and inside, of about a disc's area."""
     r = radius * math.sqrt(math.pi / 2)
     e = math.ceil(r)
@@ -496,7 +501,6 @@ class FrameRenderer:
         rec = check_recording(recording)
         self.recording = rec
         self.size = parse_size(size)
-        w, h = self.size
         self._times = np.asarray(rec.times, dtype=np.float64)
         self._pos = np.asarray(rec.positions, dtype=np.float64)
         self._wake = np.asarray(rec.wake_time, dtype=np.float64)
@@ -509,12 +513,24 @@ class FrameRenderer:
         self.trail_time = 0.04 * span if trail_time is None else max(0.0, float(trail_time))
         self.flash_time = 0.03 * span if flash_time is None else max(0.0, float(flash_time))
         self.label = label
-        f = self.factor
+        self.layout = Layout.fit(rec.domain.bounds, self.size, band=label)
+        self.radius_px = max(2.0, _radius(rec) * self.layout.scale)
+        disc, diamond, rings = self._sprites()
+        canvas = self._static_canvas(paths)
+        self._set_colours()
+        # Label band: measure the longest label once, fit the font to the room left of the
+        # colour bar and legend.
+        self._font: GlyphText | None = None
+        if label:
+            self._setup_band(canvas)
+        self._set_buffers(canvas, disc, diamond, rings)
 
-        layout = Layout.fit(rec.domain.bounds, self.size, band=label)
-        self.layout = layout
-        self.radius_px = max(2.0, _radius(rec) * layout.scale)
-        r2 = self.radius_px * f
+    def _sprites(self) -> tuple[_Offsets, _Offsets, list[NDArray[np.int64]]]:
+        """Pixel offsets (edge, fill) of a disc and a diamond, and the flash rings.
+
+        Sets ``_guard``, the margin around the frame wide enough for every sprite.
+        """
+        r2 = self.radius_px * self.factor
         edge_w = max(1.0, 0.2 * r2)
         disc = _disc_offsets(r2, edge_w)
         diamond = _diamond_offsets(r2, edge_w)
@@ -525,16 +541,27 @@ class FrameRenderer:
             for k in range(self._flash_levels)
         ]
         extent = max(int(np.abs(np.concatenate([*disc, *diamond, *rings])).max()), 2) + 2
-        self._guard = g = extent + (extent % 2)
-        canvas = Canvas(rec.domain, self.size, factor=f, guard=g, band=label)
+        self._guard = extent + (extent % 2)
+        return disc, diamond, rings
+
+    def _static_canvas(self, paths: bool) -> Canvas:
+        """The picture drawn once: the domain and, if asked, the planned paths."""
+        f = self.factor
+        w, h = self.size
+        rec = self.recording
+        canvas = Canvas(rec.domain, self.size, factor=f, guard=self._guard, band=self.label)
         canvas.draw_domain()
         if paths:
             canvas.draw_polylines(
-                (leg.path for route in sched.routes for leg in route.legs),
+                (leg.path for route in rec.schedule.routes for leg in route.legs),
                 COLOURS["path"],
                 max(1.0, f * min(w, h) / 800),
             )
-        # Colours per robot: by executed wake time over the planned makespan scale.
+        return canvas
+
+    def _set_colours(self) -> None:
+        """Packed colours per robot: by executed wake time over the planned makespan scale."""
+        sched = self.recording.schedule
         finite = self._wake[np.isfinite(self._wake)]
         vmax = max(
             float(sched.makespan_all) if math.isfinite(sched.makespan_all) else 0.0,
@@ -558,11 +585,18 @@ class FrameRenderer:
         self._sleep_edge = _pack(
             np.array([COLOURS["sleep_edge"], COLOURS["steiner_edge"]], np.uint8)
         )
-        # Label band: measure the longest label once, fit the font to the room left of the
-        # colour bar and legend.
-        self._font: GlyphText | None = None
-        if label:
-            self._setup_band(canvas)
+
+    def _set_buffers(
+        self,
+        canvas: Canvas,
+        disc: _Offsets,
+        diamond: _Offsets,
+        rings: list[NDArray[np.int64]],
+    ) -> None:
+        """The static background, the frame buffer, and sprites as flat buffer offsets."""
+        f = self.factor
+        w, h = self.size
+        g = self._guard
         self._wc = canvas.image.width
         self._hc = canvas.image.height
         self._bg = np.ascontiguousarray(np.asarray(canvas.image.convert("RGBX")))
@@ -576,7 +610,7 @@ class FrameRenderer:
         self._dia_edge = diamond[0][:, 0] * wc + diamond[0][:, 1]
         self._dia_fill = diamond[1][:, 0] * wc + diamond[1][:, 1]
         self._rings = [r[:, 0] * wc + r[:, 1] for r in rings]
-        b = 2 if r2 < 10 else 3
+        b = 2 if self.radius_px * f < 10 else 3
         self._brush = (np.arange(b)[:, None] * wc + np.arange(b)[None, :]).reshape(-1)
         self._brush_w = b
         self._box = (g, g, g + w * f, g + h * f)

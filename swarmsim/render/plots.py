@@ -21,8 +21,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsim.geometry.domain import Domain
-from swarmsim.render import RenderError, check_output, parse_size, write_bytes
+from swarmsim.render.errors import RenderError
 from swarmsim.render.frames import COLOURS, Canvas, ramp
+from swarmsim.render.options import parse_size
+from swarmsim.render.outputs import check_output, write_bytes
 from swarmsim.schedule import Schedule
 from swarmsim.simulation.recording import Recording
 
@@ -85,26 +87,50 @@ def plan_png(
     w, h = parse_size(size)
     pts = np.asarray(schedule.robots, dtype=np.float64).reshape(-1, 2)
     m = len(pts)
-    edges = None
-    if spanner_edges is not None:
-        try:
-            edges = np.asarray(spanner_edges, dtype=np.int64).reshape(-1, 2)
-        except (TypeError, ValueError):
-            raise RenderError("spanner_edges: expected pairs of robot indices") from None
-        if len(edges) and (edges.min() < 0 or edges.max() >= m):
-            raise RenderError(f"spanner_edges: indices must lie in 0..{m - 1}")
+    edges = _edge_pairs(spanner_edges, m)
     if not np.all(np.isfinite(pts)):
         raise RenderError("schedule: non-finite robot positions")
     f = 2
     canvas = Canvas(domain, (w, h), factor=f, guard=0, band=True)
     canvas.draw_domain()
-    scale = canvas.px_scale()
     line_w = max(1.0, f * min(w, h) / 800)
     if edges is not None and len(edges):
         canvas.draw_polylines((pts[e] for e in edges), _SPANNER, line_w)
     depth = wake_depths(schedule)
     dmax = max(int(depth.max()), 1) if m else 1
     colours = ramp(np.linspace(0, 1, dmax + 1))
+    _draw_wake_legs(canvas, schedule, depth, colours, line_w)
+    _draw_plan_robots(canvas, schedule, pts, depth, colours, f)
+    _draw_plan_band(canvas, schedule, dmax, colours)
+    picture = canvas.image.reduce(f)
+    buf = io.BytesIO()
+    picture.save(buf, format="PNG", optimize=False)
+    write_bytes(out, buf.getvalue())
+    return {"path": str(out), "size": [w, h], "depth": int(depth.max()) if m else 0}
+
+
+def _edge_pairs(spanner_edges: ArrayLike | None, m: int) -> NDArray[np.int64] | None:
+    """The spanner edges as an (E, 2) index array into ``m`` robots, checked."""
+    if spanner_edges is None:
+        return None
+    try:
+        edges = np.asarray(spanner_edges, dtype=np.int64).reshape(-1, 2)
+    except (TypeError, ValueError):
+        raise RenderError("spanner_edges: expected pairs of robot indices") from None
+    if len(edges) and (edges.min() < 0 or edges.max() >= m):
+        raise RenderError(f"spanner_edges: indices must lie in 0..{m - 1}")
+    return edges
+
+
+def _draw_wake_legs(
+    canvas: Canvas,
+    schedule: Schedule,
+    depth: NDArray[np.int64],
+    colours: NDArray[np.uint8],
+    line_w: float,
+) -> None:
+    """Every leg, coloured by the depth of the robot it wakes (move-only legs grey)."""
+    m = schedule.n_robots
     for route in schedule.routes:
         for leg in route.legs:
             j = leg.target
@@ -114,11 +140,22 @@ def plan_png(
             d = max(int(depth[j]), 1)
             c = colours[d]
             canvas.draw_polylines([leg.path], (int(c[0]), int(c[1]), int(c[2])), 1.6 * line_w)
-    r = max(2.5 * f, float(schedule.radius) * scale)
+
+
+def _draw_plan_robots(
+    canvas: Canvas,
+    schedule: Schedule,
+    pts: NDArray[np.float64],
+    depth: NDArray[np.int64],
+    colours: NDArray[np.uint8],
+    f: int,
+) -> None:
+    """Discs (Steiner robots: diamonds) coloured by depth, initially awake ones ringed."""
+    r = max(2.5 * f, float(schedule.radius) * canvas.px_scale())
     awake = set(int(a) for a in schedule.awake)
     px = canvas.px(pts)
     draw = canvas.draw
-    for i in range(m):
+    for i in range(len(pts)):
         x, y = float(px[i, 0]), float(px[i, 1])
         d = int(depth[i])
         fill = COLOURS["sleep"] if d < 0 else tuple(int(c) for c in colours[d])
@@ -136,7 +173,14 @@ def plan_png(
         if i in awake:
             R = r + 2.5 * f
             draw.ellipse((x - R, y - R, x + R, y + R), outline=COLOURS["wall"], width=f)
-    # The band: what the plan is, and the depth colours.
+
+
+def _draw_plan_band(
+    canvas: Canvas, schedule: Schedule, dmax: int, colours: NDArray[np.uint8]
+) -> None:
+    """The band: what the plan is, the legend, and the depth colours."""
+    w = canvas.layout.width
+    m = schedule.n_robots
     band = canvas.layout.band
     main, small = band * 0.3, band * 0.24
     pad = max(3.0, band * 0.25)
@@ -158,11 +202,6 @@ def plan_png(
             x1 - bar_w, x1, band * 0.32, band * 0.74, ("1", str(dmax)), small, colours[1:]
         )
         canvas.text((x1 - bar_w - small * 0.4, band * 0.32), "wake-tree depth", small, "rm")
-    picture = canvas.image.reduce(f)
-    buf = io.BytesIO()
-    picture.save(buf, format="PNG", optimize=False)
-    write_bytes(out, buf.getvalue())
-    return {"path": str(out), "size": [w, h], "depth": int(depth.max()) if m else 0}
 
 
 # -- planned vs executed ------------------------------------------------------------------
@@ -257,6 +296,33 @@ def wake_times_png(
     vals = np.concatenate([planned[ok], executed[woke]])
     top = float(vals.max()) if len(vals) else 1.0
     top = top * 1.05 if top > 0 else 1.0
+    _scatter_wake_times(ax, planned, executed, steiner, woke, never, top)
+    ax.set_title(_wake_times_title(report_or_recording, executed, steiner), fontsize=10)
+    ax.grid(True, color="0.9", lw=0.6, zorder=0)
+    ax.legend(loc="upper left", fontsize=8, frameon=False)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format=out.suffix.lower()[1:], dpi=dpi)
+    write_bytes(out, buf.getvalue())
+    late = woke & (executed > planned * (1 + 1e-9) + 1e-12)
+    return {
+        "path": str(out),
+        "robots": int(ok.sum()),
+        "never_woken": int(never.sum()),
+        "late": int(late.sum()),
+    }
+
+
+def _scatter_wake_times(
+    ax: Any,
+    planned: NDArray[np.float64],
+    executed: NDArray[np.float64],
+    steiner: NDArray[np.bool_],
+    woke: NDArray[np.bool_],
+    never: NDArray[np.bool_],
+    top: float,
+) -> None:
+    """The diagonal, the woken robots (coloured by planned time) and the never-woken ones."""
     ax.plot([0, top], [0, top], color="0.45", lw=1, ls="--", label="executed = planned", zorder=1)
     for mask, marker, label in (
         (woke & ~steiner, "o", "robot"),
@@ -290,27 +356,22 @@ def wake_times_png(
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("planned wake time")
     ax.set_ylabel("executed wake time")
+
+
+def _wake_times_title(
+    source: Recording | Mapping[str, Any],
+    executed: NDArray[np.float64],
+    steiner: NDArray[np.bool_],
+) -> str:
+    """The plot's title, with both makespans when they are known."""
     title = "Planned vs executed wake time"
-    if isinstance(report_or_recording, Mapping):
-        pm = report_or_recording.get("planned_makespan")
-        em = report_or_recording.get("executed_makespan")
+    if isinstance(source, Mapping):
+        pm = source.get("planned_makespan")
+        em = source.get("executed_makespan")
     else:
-        pm = report_or_recording.schedule.makespan
+        pm = source.schedule.makespan
         sc = executed[~steiner]
         em = float(sc.max()) if len(sc) else None
     if isinstance(pm, (int, float)) and isinstance(em, (int, float)):
         title += f"\nmakespan planned {pm:.3g}, executed {em:.3g}"
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, color="0.9", lw=0.6, zorder=0)
-    ax.legend(loc="upper left", fontsize=8, frameon=False)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format=out.suffix.lower()[1:], dpi=dpi)
-    write_bytes(out, buf.getvalue())
-    late = woke & (executed > planned * (1 + 1e-9) + 1e-12)
-    return {
-        "path": str(out),
-        "robots": int(ok.sum()),
-        "never_woken": int(never.sum()),
-        "late": int(late.sum()),
-    }
+    return title

@@ -33,9 +33,11 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import GifImagePlugin, Image
 
-from swarmsim.io import OutputError
-from swarmsim.render import RenderError, _positive, atomic_output, check_output, parse_size
+from swarmsim.io import OutputError, atomic_output
+from swarmsim.render.errors import RenderError
 from swarmsim.render.frames import FrameRenderer, check_recording
+from swarmsim.render.options import parse_size, positive
+from swarmsim.render.outputs import check_output
 from swarmsim.simulation.recording import Recording
 
 __all__ = ["EXTENSIONS", "gif_frame_rate", "video_times", "write_video"]
@@ -154,30 +156,14 @@ def write_video(
     """
     out = check_output(path, EXTENSIONS)
     kind = out.suffix.lower()[1:]
-    fps_req = _positive(fps, "fps")
-    w, h = parse_size(size)
-    if speedup is not None:
-        speedup = _positive(speedup, "speedup")
-    hold_s = float(hold)
-    if not (math.isfinite(hold_s) and hold_s >= 0):
-        raise RenderError(f"hold: expected a number >= 0, got {hold!r}")
-    if kind == "mp4" and (w % 2 or h % 2):
-        w2, h2 = w + w % 2, h + h % 2
-        log.warning("MP4 needs an even frame size: %dx%d rounded up to %dx%d", w, h, w2, h2)
-        w, h = w2, h2
+    fps_req, (w, h), speedup, hold_s = _video_args(kind, fps, size, speedup, hold)
     if not isinstance(recording, Recording):
         recording = Recording.load(recording)
     rec = check_recording(recording)
-    if kind == "gif":
-        fps_used, cs = gif_frame_rate(fps_req)
-        if abs(fps_used - fps_req) > 1e-9:
-            log.info("GIF frames last %d cs: %.4g fps instead of %.4g", cs, fps_used, fps_req)
-    else:
-        fps_used, cs = fps_req, 0
+    fps_used, cs = _frame_rate(kind, fps_req)
     ts, speed = video_times(np.asarray(rec.times), fps_used, speedup)
     opts = {"trail_time": 0.3 * speed, "flash_time": 0.4 * speed, **renderer_options}
     renderer = FrameRenderer(rec, (w, h), **opts)
-    n_hold = round(hold_s * fps_used)
     info: dict[str, Any] = {
         "path": str(out),
         "format": kind,
@@ -187,23 +173,74 @@ def write_video(
         "speedup": speed,
         "sim_duration": float(ts[-1] - ts[0]),
     }
+    if kind == "gif":
+        info["frame_duration_ms"] = cs * 10
+    written, duration = _encode(out, renderer, ts, (w, h), fps_used, cs, hold_s, progress)
+    info["frames"] = written
+    info["duration"] = duration
+    log.info("wrote %s: %d frames at %.4g fps", out, written, fps_used)
+    return info
+
+
+def _encode(
+    out: Path,
+    renderer: FrameRenderer,
+    ts: NDArray[np.float64],
+    size: tuple[int, int],
+    fps: float,
+    cs: int,
+    hold: float,
+    progress: bool,
+) -> tuple[int, float]:
+    """Stream the frames at times ``ts`` into ``out`` atomically: (frames, video seconds).
+
+    The format follows the extension; ``cs`` is a GIF's frame duration in centiseconds.
+    """
     bar = _progress(len(ts), progress, out.name)
     try:
         with atomic_output(out) as tmp:
             frames = renderer.frames(ts)
-            if kind == "mp4":
-                written = _write_mp4(tmp, frames, (w, h), fps_used, n_hold, bar)
-            else:
-                written, total_cs = _write_gif(
-                    tmp, renderer, frames, (w, h), cs, round(hold_s * 100), bar
-                )
-                info["frame_duration_ms"] = cs * 10
+            if out.suffix.lower() == ".mp4":
+                written = _write_mp4(tmp, frames, size, fps, round(hold * fps), bar)
+                return written, written / fps
+            written, total_cs = _write_gif(tmp, renderer, frames, size, cs, round(hold * 100), bar)
+            return written, total_cs / 100.0
     finally:
         bar.close()
-    info["frames"] = written
-    info["duration"] = (total_cs / 100.0) if kind == "gif" else written / fps_used
-    log.info("wrote %s: %d frames at %.4g fps", out, written, fps_used)
-    return info
+
+
+def _frame_rate(kind: str, fps: float) -> tuple[float, int]:
+    """The frame rate used and, for a GIF, its frame duration in centiseconds (else 0)."""
+    if kind != "gif":
+        return fps, 0
+    fps_used, cs = gif_frame_rate(fps)
+    if abs(fps_used - fps) > 1e-9:
+        log.info("GIF frames last %d cs: %.4g fps instead of %.4g", cs, fps_used, fps)
+    return fps_used, cs
+
+
+def _video_args(
+    kind: str, fps: Any, size: Any, speedup: Any, hold: Any
+) -> tuple[float, tuple[int, int], float | None, float]:
+    """``fps``, ``size`` (even for MP4), ``speedup`` and ``hold`` checked, as numbers.
+
+    Raises
+    ------
+    RenderError
+        A bad value, named.
+    """
+    fps_req = positive(fps, "fps")
+    w, h = parse_size(size)
+    if speedup is not None:
+        speedup = positive(speedup, "speedup")
+    hold_s = float(hold)
+    if not (math.isfinite(hold_s) and hold_s >= 0):
+        raise RenderError(f"hold: expected a number >= 0, got {hold!r}")
+    if kind == "mp4" and (w % 2 or h % 2):
+        w2, h2 = w + w % 2, h + h % 2
+        log.warning("MP4 needs an even frame size: %dx%d rounded up to %dx%d", w, h, w2, h2)
+        w, h = w2, h2
+    return fps_req, (w, h), speedup, hold_s
 
 
 # -- MP4 --------------------------------------------------------------------------------
