@@ -6,6 +6,7 @@ import contextlib
 import json
 import math
 import os
+import stat
 import sys
 import tempfile
 from collections.abc import Iterator
@@ -53,16 +54,25 @@ def write_text(path: str | os.PathLike[str], text: str) -> None:
 
 
 @contextlib.contextmanager
-def atomic_output(path: Path) -> Iterator[Path]:
+def atomic_output(path: Path, *, fsync: bool = False) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` when the block ends.
 
     On any exception (Ctrl-C included) the temporary file is removed and an existing file
-    at ``path`` is left as it was. The file gets the mode a plain write would give it.
+    at ``path`` is left as it was. The file gets the mode a plain write would give it: the
+    mode of the regular file it replaces, else ``0o666`` less the umask.
+
+    Parameters
+    ----------
+    path : Path
+        The destination.
+    fsync : bool
+        Flush the file's data to disk before the rename, so that a crash leaves either the
+        old file or the complete new one (never an empty one); costs a disk flush.
 
     Raises
     ------
     OutputError
-        The folder is not writable.
+        The folder is not writable (the ``OSError`` is its ``__cause__``).
     """
     parent = path.parent if str(path.parent) else Path(".")
     try:
@@ -70,17 +80,36 @@ def atomic_output(path: Path) -> Iterator[Path]:
             prefix=f".{path.name}.", suffix=".part" + path.suffix, dir=parent
         )
     except OSError as exc:
-        raise OutputError(f"{path}: cannot write there ({exc.strerror})") from None
+        raise OutputError(f"{path}: cannot write there ({exc.strerror})") from exc
     os.close(fd)
     tmp_path = Path(tmp)
     try:
         yield tmp_path
-        # mkstemp makes the file private (0600); a plain write would honour the umask.
-        os.chmod(tmp_path, 0o666 & ~_umask())
+        if fsync:
+            _fsync(tmp_path)
+        # mkstemp makes the file private (0600); a plain write would not.
+        os.chmod(tmp_path, _plain_write_mode(path))
         os.replace(tmp_path, path)
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+
+
+def _plain_write_mode(path: Path) -> int:
+    """The permission bits ``open(path, "w")`` would leave ``path`` with."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return 0o666 & ~_umask()
+    return stat.S_IMODE(st.st_mode) & 0o777 if stat.S_ISREG(st.st_mode) else 0o666 & ~_umask()
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def _umask() -> int:

@@ -771,6 +771,42 @@ def test_save_scenario_with_unwritable_value_leaves_nothing(tmp_path: Path) -> N
     assert os.listdir(tmp_path) == []
 
 
+def test_save_scenario_keeps_the_mode_of_the_file_it_replaces(tmp_path: Path) -> None:
+    sc = loads_scenario(MINIMAL)
+    target = tmp_path / "kept.toml"
+    target.write_text("old contents")
+    target.chmod(0o600)
+    save_scenario(sc, target)
+    assert os.stat(target).st_mode & 0o777 == 0o600
+    assert load_scenario(target).instance == sc.instance
+    fresh = tmp_path / "fresh.toml"
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    save_scenario(sc, fresh)
+    assert os.stat(fresh).st_mode & 0o777 == os.stat(plain).st_mode & 0o777
+    assert fresh.read_bytes() == scenario_to_toml(sc).encode("utf-8")
+
+
+def test_save_scenario_onto_a_folder_fails_cleanly(tmp_path: Path) -> None:
+    sc = loads_scenario(MINIMAL)
+    target = tmp_path / "folder.toml"
+    target.mkdir()
+    with pytest.raises(ScenarioError) as info:
+        save_scenario(sc, target)
+    assert str(info.value).startswith(f"{target}: cannot write the file: ")
+    assert os.listdir(tmp_path) == ["folder.toml"]
+    assert os.listdir(target) == []
+
+
+def test_save_scenario_with_no_room_for_a_temporary_name(tmp_path: Path) -> None:
+    # The name fits the file system, the temporary name beside it does not.
+    target = tmp_path / ("s" * 240 + ".toml")
+    with pytest.raises(ScenarioError) as info:
+        save_scenario(loads_scenario(MINIMAL), target)
+    assert str(info.value) == f"{target}: cannot write the file: File name too long"
+    assert os.listdir(tmp_path) == []
+
+
 # -- shipped scenarios ------------------------------------------------------------------
 
 
