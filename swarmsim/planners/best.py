@@ -61,13 +61,15 @@ import logging
 import math
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from functools import partial
+from typing import Any
 
 import numpy as np
 
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
-from swarmsim.metrics import make_metric
+from swarmsim.metrics import Metric, make_metric
 from swarmsim.planners.exact import optimal_awakening_tree, tree_routes
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Schedule
@@ -145,6 +147,134 @@ def _greedy_tree(D: np.ndarray, awake: Sequence[int]) -> Children:
     return children
 
 
+def _walk(
+    children: Children, roots: Sequence[int], Dl: list[list[float]], n: int
+) -> tuple[list[float], list[int]]:
+    """Wake times of the walk tree (as :func:`evaluate_tree`) and its traversal order."""
+    W = [_INF] * n
+    order: list[int] = []
+    stack = list(roots)
+    for r in roots:
+        W[r] = 0.0
+    while stack:
+        x = stack.pop()
+        order.append(x)
+        t = W[x]
+        row = Dl[x]
+        for c in children[x]:
+            t += row[c]
+            W[c] = t
+            row = Dl[c]
+            stack.append(c)
+    return W, order
+
+
+def _subtree_height(children: Children, u: int, Dl: list[list[float]]) -> float:
+    """The latest wake time in u's subtree, in its own frame (u woken at 0)."""
+    Wu: dict[int, float] = {u: 0.0}
+    stack = [u]
+    while stack:
+        x = stack.pop()
+        t = Wu[x]
+        row = Dl[x]
+        for c in children[x]:
+            t += row[c]
+            Wu[c] = t
+            row = Dl[c]
+            stack.append(c)
+    return max(Wu.values())
+
+
+def _subtree_maxima(W: list[float], order: list[int], parent: list[int]) -> list[float]:
+    """``A[x]``: the latest wake time (absolute) in the subtree of x, bottom-up."""
+    A = W[:]
+    for x in reversed(order):
+        p = parent[x]
+        if p >= 0 and A[x] > A[p]:
+            A[p] = A[x]
+    return A
+
+
+def _outside_maxima(
+    children: Children, roots: Sequence[int], order: list[int], A: list[float], W: list[float]
+) -> list[float]:
+    """``OUT[x]``: the latest wake time over the robots not in the subtree of x."""
+    OUT = [-_INF] * len(W)
+    for r in roots:
+        OUT[r] = max((A[q] for q in roots if q != r), default=-_INF)
+    for x in order:
+        kids = children[x]
+        k = len(kids)
+        if not k:
+            continue
+        base = max(OUT[x], W[x])
+        suf = [-_INF] * (k + 1)
+        for i in range(k - 1, -1, -1):
+            suf[i] = max(suf[i + 1], A[kids[i]])
+        pre = -_INF
+        for i in range(k):
+            c = kids[i]
+            OUT[c] = max(base, pre, suf[i + 1])
+            if A[c] > pre:
+                pre = A[c]
+    return OUT
+
+
+def _best_place(
+    children: Children,
+    order: list[int],
+    Dl: list[list[float]],
+    u: int,
+    Hu: float,
+    W: list[float],
+    A: list[float],
+    OUT: list[float],
+) -> tuple[float, int, int] | None:
+    """The insertion of u's subtree (height ``Hu``) with the least makespan.
+
+    Returns (makespan, waker, position), ties broken by the lower local maximum; the
+    scan of a waker stops early once its earlier children alone exceed the best.
+    """
+    best: tuple[float, int, int] | None = None
+    best_loc = _INF
+    Du = [Dl[x][u] for x in range(len(W))]
+    for w in order:
+        kids = children[w]
+        base = max(OUT[w], W[w])
+        if best is not None and base > best[0]:
+            continue
+        k = len(kids)
+        # Positions p = 0..k: insert u before kids[p].
+        pre = -_INF
+        prev = w
+        tprev = W[w]
+        for p in range(k + 1):
+            tu = tprev + Du[prev]
+            val = tu + Hu
+            t = tu
+            q = u
+            for c in kids[p:]:
+                t += Dl[q][c]
+                a = t + (A[c] - W[c])
+                if a > val:
+                    val = a
+                q = c
+            loc = max(pre, val)
+            m = max(base, loc)
+            if best is None or m < best[0] or (m == best[0] and loc < best_loc):
+                best = (m, w, p)
+                best_loc = loc
+            if p < k:
+                c = kids[p]
+                if A[c] > pre:
+                    pre = A[c]
+                prev = c
+                tprev = W[c]
+                if pre > (best[0] if best else _INF):
+                    break
+    return best
+
+
 class _Search:
     """The mutable tree and the moves."""
 
@@ -208,105 +338,13 @@ class _Search:
 
         The tree is left with u cut out; the caller re-inserts it.
         """
-        Dl = self.Dl
         children = self.children
-        v = self.parent[u]
-        children[v].remove(u)
-        n = self.n
-        # Wake times of the rest, and a traversal order.
-        W = [_INF] * n
-        order: list[int] = []
-        stack = list(self.roots)
-        for r in self.roots:
-            W[r] = 0.0
-        while stack:
-            x = stack.pop()
-            order.append(x)
-            t = W[x]
-            row = Dl[x]
-            for c in children[x]:
-                t += row[c]
-                W[c] = t
-                row = Dl[c]
-                stack.append(c)
-        # u's subtree in its own frame (u at 0).
-        Wu: dict[int, float] = {u: 0.0}
-        sub_order = []
-        stack = [u]
-        while stack:
-            x = stack.pop()
-            sub_order.append(x)
-            t = Wu[x]
-            row = Dl[x]
-            for c in children[x]:
-                t += row[c]
-                Wu[c] = t
-                row = Dl[c]
-                stack.append(c)
-        Hu = max(Wu.values())
-        # Heights H[x] = max wake in subtree(x) (absolute), bottom-up.
-        A = W[:]  # A[x] = max wake over subtree(x)
-        for x in reversed(order):
-            p = self.parent[x]
-            if p >= 0 and A[x] > A[p]:
-                A[p] = A[x]
-        # Outside maxima OUT[x] = max wake over the nodes not in subtree(x).
-        OUT = [-_INF] * n
-        for r in self.roots:
-            OUT[r] = max((A[q] for q in self.roots if q != r), default=-_INF)
-        for x in order:
-            kids = children[x]
-            k = len(kids)
-            if not k:
-                continue
-            base = max(OUT[x], W[x])
-            suf = [-_INF] * (k + 1)
-            for i in range(k - 1, -1, -1):
-                suf[i] = max(suf[i + 1], A[kids[i]])
-            pre = -_INF
-            for i in range(k):
-                c = kids[i]
-                OUT[c] = max(base, pre, suf[i + 1])
-                if A[c] > pre:
-                    pre = A[c]
-        best: tuple[float, int, int] | None = None
-        best_loc = _INF
-        Du = [Dl[x][u] for x in range(n)]
-        for w in order:
-            kids = children[w]
-            base = max(OUT[w], W[w])
-            if best is not None and base > best[0]:
-                continue
-            k = len(kids)
-            # Positions p = 0..k: insert u before kids[p].
-            pre = -_INF
-            prev = w
-            tprev = W[w]
-            for p in range(k + 1):
-                tu = tprev + Du[prev]
-                val = tu + Hu
-                t = tu
-                q = u
-                for c in kids[p:]:
-                    t += Dl[q][c]
-                    a = t + (A[c] - W[c])
-                    if a > val:
-                        val = a
-                    q = c
-                loc = max(pre, val)
-                m = max(base, loc)
-                if best is None or m < best[0] or (m == best[0] and loc < best_loc):
-                    best = (m, w, p)
-                    best_loc = loc
-                if p < k:
-                    c = kids[p]
-                    if A[c] > pre:
-                        pre = A[c]
-                    prev = c
-                    tprev = W[c]
-                    if pre > (best[0] if best else _INF):
-                        break
-        return best
+        children[self.parent[u]].remove(u)
+        W, order = _walk(children, self.roots, self.Dl, self.n)
+        Hu = _subtree_height(children, u, self.Dl)
+        A = _subtree_maxima(W, order, self.parent)
+        OUT = _outside_maxima(children, self.roots, order, A, W)
+        return _best_place(children, order, self.Dl, u, Hu, W, A, OUT)
 
     def relocate(self, u: int) -> tuple[int, int]:
         """Move u's subtree to its best place; returns the old (waker, position)."""
@@ -451,6 +489,63 @@ def best(
     PlannerError
         Visibility metric, bad options, or an unreachable sleeper.
     """
+    _check_options(
+        metric, time_limit, max_iterations, exact_start, exact_size, temperature, patience
+    )
+    t_start = time.perf_counter()
+    awake = list(instance.awake)
+    sleepers = [int(i) for i in instance.sleeping]
+    met = make_metric(instance.domain, instance.radius, instance.positions, metric)
+    D = np.array(met.matrix(), dtype=np.float64)
+    _check_reachable(D, awake, sleepers)
+    starts = _start_trees(instance, metric, D, awake, sleepers, exact_start)
+    start_ms, start = _pick_start(starts, awake, D, instance.speed)
+    # An exact start is optimal for the model (for point robots: optimal), and so is a
+    # tree meeting the farthest-sleeper lower bound (length units).
+    # (A start that ties with the exact tree is just as optimal.)
+    optimal = "exact" in start_ms and start_ms[start] <= start_ms["exact"] * (1 + 1e-12)
+    floor = float(D[np.ix_(awake, sleepers)].min(axis=0).max()) if sleepers else 0.0
+    found = _anytime_search(
+        _Search(starts[start], awake, D, np.random.default_rng(seed)),
+        floor,
+        movable=len(sleepers) >= 2 and not optimal,
+        max_iterations=max_iterations,
+        time_limit=time_limit,
+        exact_size=exact_size,
+        temperature=temperature,
+        patience=patience,
+    )
+    sched, chosen = _fastest_schedule(instance, metric, met, found.children, starts)
+    sched.info["best"] = {
+        "start": start,
+        "start_makespans": start_ms,
+        **found.counters(),
+        "total_seconds": time.perf_counter() - t_start,
+        "model_makespan": found.score[0] / instance.speed,
+        "deterministic": max_iterations is not None and time_limit is None,
+        "returned": chosen,
+        "model": _POINT_MODEL if instance.radius == 0 else _DISC_MODEL,
+    }
+    return sched
+
+
+_POINT_MODEL = "point robots, geodesic: exact"
+_DISC_MODEL = (
+    "discs: the search uses the model in which the waker stands at the target (contact "
+    "distances); the returned schedule uses the real legs"
+)
+
+
+def _check_options(
+    metric: str,
+    time_limit: Any,
+    max_iterations: Any,
+    exact_start: Any,
+    exact_size: Any,
+    temperature: Any,
+    patience: Any,
+) -> None:
+    """Raise :class:`PlannerError` for the visibility metric or a bad option value."""
     if metric != "geodesic":
         raise PlannerError(
             f"planner 'best' does not support metric {metric!r}: its tree model assumes the "
@@ -475,21 +570,28 @@ def best(
         raise PlannerError(f"best option temperature must be >= 0, got {temperature!r}")
     if isinstance(patience, bool) or not isinstance(patience, (int, np.integer)) or patience < 1:
         raise PlannerError(f"best option patience must be an integer >= 1, got {patience!r}")
-    t_start = time.perf_counter()
-    pts = instance.positions
-    n = instance.n_robots
-    awake = list(instance.awake)
-    sleepers = [int(i) for i in instance.sleeping]
-    met = make_metric(instance.domain, instance.radius, pts, metric)
-    D = np.array(met.matrix(), dtype=np.float64)
-    Dl: list[list[float]] = D.tolist()
+
+
+def _check_reachable(D: np.ndarray, awake: list[int], sleepers: list[int]) -> None:
+    """Raise :class:`PlannerError` when some sleeper is out of every awake robot's reach."""
     if sleepers and not np.isfinite(D[np.ix_(awake + sleepers, sleepers)]).all():
         # A sleeper is reachable only if some robot reaches it; all robots share F's
         # components, so an infinite entry from an awake robot means unreachable.
         reach = np.asarray(np.isfinite(D[awake]).any(axis=0), dtype=bool)
         if not reach[sleepers].all():
             raise PlannerError("best: some sleeper cannot be reached by any awake robot")
-    # Start trees.
+
+
+def _start_trees(
+    instance: Instance,
+    metric: str,
+    D: np.ndarray,
+    awake: list[int],
+    sleepers: list[int],
+    exact_start: int,
+) -> dict[str, Children]:
+    """The start trees by planner: greedy, cfa (when it plans), exact (few sleepers)."""
+    n = instance.n_robots
     starts: dict[str, Children] = {"greedy": _greedy_tree(D, awake)}
     try:
         from swarmsim.planners.registry import plan
@@ -505,28 +607,77 @@ def best(
             for k, v in tree.children.items():
                 ch[k] = list(v)
             starts["exact"] = ch
-    start_ms: dict[str, float] = {}
-    for name, ch in starts.items():
-        w = evaluate_tree(ch, awake, Dl)
-        start_ms[name] = max(w) / instance.speed
+    return starts
+
+
+def _pick_start(
+    starts: dict[str, Children], awake: list[int], D: np.ndarray, speed: float
+) -> tuple[dict[str, float], str]:
+    """Each start tree's makespan (time) and the fastest start (ties: by name).
+
+    Raises
+    ------
+    PlannerError
+        No start tree wakes every robot.
+    """
+    Dl: list[list[float]] = D.tolist()
+    start_ms = {name: max(evaluate_tree(ch, awake, Dl)) / speed for name, ch in starts.items()}
     start = min(start_ms, key=lambda k: (start_ms[k], k))
     if not math.isfinite(start_ms[start]):
         raise PlannerError("best: no start tree wakes every robot")
-    # The farthest-sleeper bound (length units): a tree that meets it is optimal.
-    floor = float(D[np.ix_(awake, sleepers)].min(axis=0).max()) if sleepers else 0.0
-    rng = np.random.default_rng(seed)
-    S = _Search(starts[start], awake, D, rng)
+    return start_ms, start
+
+
+@dataclass(frozen=True)
+class _Found:
+    """The best tree of a search and its counters."""
+
+    children: Children
+    score: tuple[float, float]
+    iterations: int
+    improvements: int
+    accepted: dict[str, int]
+    seconds: float
+
+    def counters(self) -> dict[str, Any]:
+        """``iterations``, ``improvements``, ``accepted`` (per move), ``search_seconds``."""
+        return {
+            "iterations": self.iterations,
+            "improvements": self.improvements,
+            "accepted": self.accepted,
+            "search_seconds": self.seconds,
+        }
+
+
+#: A tried move: its kind, the wake times and score of the changed tree, and its undo.
+_Move = tuple[str, list[float], tuple[float, float], Callable[[], None]]
+
+
+def _anytime_search(
+    S: _Search,
+    floor: float,
+    *,
+    movable: bool,
+    max_iterations: int | None,
+    time_limit: float | None,
+    exact_size: int,
+    temperature: float,
+    patience: int,
+) -> _Found:
+    """Local search from ``S``'s tree until a limit (``time_limit`` seconds from now,
+    ``max_iterations``), or until the best tree meets ``floor``.
+
+    Each iteration tries one move on the critical set of a late leaf, accepts it by score
+    (or by annealing) or undoes it, and after ``patience`` iterations without a new best
+    kicks from the best tree (module docstring).
+    """
+    rng = S.rng
     best_children = S.snapshot()
     best_score = S.score
     iterations = improvements = since = 0
     accepted = {"relocate": 0, "swap": 0, "exact": 0, "anneal": 0, "kick": 0}
     t0 = time.perf_counter()
     deadline = math.inf if time_limit is None else t0 + float(time_limit)
-    # An exact start is optimal for the model (for point robots: optimal); so is a tree
-    # meeting the lower bound.
-    # (A start that ties with the exact tree is just as optimal.)
-    optimal = "exact" in start_ms and start_ms[start] <= start_ms["exact"] * (1 + 1e-12)
-    movable = len(sleepers) >= 2 and not optimal
     while movable and best_score[0] > floor * (1 + 1e-12):
         if max_iterations is not None and iterations >= max_iterations:
             break
@@ -537,47 +688,11 @@ def best(
         crit = S.critical(leaf)
         if not crit:
             continue
-        r = rng.random()
         old_score = S.score
-        if r < 0.6:
-            u = crit[int(rng.integers(len(crit)))]
-            old_place = S.relocate(u)
-            w = evaluate_tree(S.children, S.roots, S.Dl)
-            sc = _score(w)
-            kind = "relocate"
-            undo: Callable[[], None] = partial(S.undo_relocate, u, old_place)
-
-        elif r < 0.85 or exact_size < 2:
-            u = crit[int(rng.integers(len(crit)))]
-            cands = [x for x in S.near[u] if not S.is_root[x]]
-            if not cands:
-                continue
-            best_w = None
-            sc = (math.inf, math.inf)
-            for x in cands:
-                S.swap(u, x)
-                ww = evaluate_tree(S.children, S.roots, S.Dl)
-                s2 = _score(ww)
-                S.swap(u, x)
-                if s2 < sc:
-                    sc, best_w = s2, x
-            assert best_w is not None
-            S.swap(u, best_w)
-            w = evaluate_tree(S.children, S.roots, S.Dl)
-            kind = "swap"
-            undo = partial(S.swap, u, best_w)
-
-        else:
-            y = crit[int(rng.integers(len(crit)))]
-            size = int(rng.integers(min(4, exact_size), exact_size + 1))
-            old_tree = S.resolve(y, size)
-            if old_tree is None:
-                continue
-            w = evaluate_tree(S.children, S.roots, S.Dl)
-            sc = _score(w)
-            kind = "exact"
-            undo = partial(S.restore, old_tree)
-
+        move = _try_move(S, crit, exact_size)
+        if move is None:
+            continue
+        kind, w, sc, undo = move
         ok = sc < old_score
         if not ok and temperature > 0 and math.isfinite(sc[0]):
             delta = (sc[0] - old_score[0]) / max(old_score[0], 1e-12)
@@ -589,9 +704,7 @@ def best(
             S.score = sc
             accepted[kind] += 1
         else:
-            undo()
-            if kind == "exact":
-                pass  # restore() recomputed the wake times
+            undo()  # (an exact move's undo, restore(), also recomputes the wake times)
         if S.score < best_score:
             best_score = S.score
             best_children = S.snapshot()
@@ -601,15 +714,73 @@ def best(
             since += 1
         if since >= patience:
             since = 0
-            S.restore(best_children)
-            for _ in range(int(rng.integers(1, 4))):
-                crit = S.critical(S.pick_leaf())
-                if crit:
-                    S.random_relocate(crit[int(rng.integers(len(crit)))])
-            S.wake = evaluate_tree(S.children, S.roots, S.Dl)
-            S.score = _score(S.wake)
+            _kick(S, best_children)
             accepted["kick"] += 1
-    search_seconds = time.perf_counter() - t0
+    seconds = time.perf_counter() - t0
+    return _Found(best_children, best_score, iterations, improvements, accepted, seconds)
+
+
+def _try_move(S: _Search, crit: list[int], exact_size: int) -> _Move | None:
+    """Apply a random move to the critical set: relocate 60%, swap 25%, exact 15%.
+
+    Returns None when the drawn move finds nothing to change (the tree is unchanged).
+    """
+    rng = S.rng
+    r = rng.random()
+    if r < 0.6:
+        u = crit[int(rng.integers(len(crit)))]
+        old_place = S.relocate(u)
+        w = evaluate_tree(S.children, S.roots, S.Dl)
+        return "relocate", w, _score(w), partial(S.undo_relocate, u, old_place)
+    if r < 0.85 or exact_size < 2:
+        u = crit[int(rng.integers(len(crit)))]
+        cands = [x for x in S.near[u] if not S.is_root[x]]
+        if not cands:
+            return None
+        best_w = None
+        sc = (math.inf, math.inf)
+        for x in cands:
+            S.swap(u, x)
+            s2 = _score(evaluate_tree(S.children, S.roots, S.Dl))
+            S.swap(u, x)
+            if s2 < sc:
+                sc, best_w = s2, x
+        assert best_w is not None
+        S.swap(u, best_w)
+        w = evaluate_tree(S.children, S.roots, S.Dl)
+        return "swap", w, sc, partial(S.swap, u, best_w)
+    y = crit[int(rng.integers(len(crit)))]
+    size = int(rng.integers(min(4, exact_size), exact_size + 1))
+    old_tree = S.resolve(y, size)
+    if old_tree is None:
+        return None
+    w = evaluate_tree(S.children, S.roots, S.Dl)
+    return "exact", w, _score(w), partial(S.restore, old_tree)
+
+
+def _kick(S: _Search, best_children: Children) -> None:
+    """Restart from the best tree with one to three random relocations of critical robots."""
+    rng = S.rng
+    S.restore(best_children)
+    for _ in range(int(rng.integers(1, 4))):
+        crit = S.critical(S.pick_leaf())
+        if crit:
+            S.random_relocate(crit[int(rng.integers(len(crit)))])
+    S.wake = evaluate_tree(S.children, S.roots, S.Dl)
+    S.score = _score(S.wake)
+
+
+def _fastest_schedule(
+    instance: Instance,
+    metric: str,
+    met: Metric,
+    searched: Children,
+    starts: dict[str, Children],
+) -> tuple[Schedule, str]:
+    """The schedule of the searched tree, or for discs the fastest real one of all trees.
+
+    Returns the schedule and where its tree came from (``"search"`` or a start's planner).
+    """
     point = instance.radius == 0
 
     def build(children: Children) -> Schedule:
@@ -620,7 +791,7 @@ def best(
             routes=tree_routes(met, dict(enumerate(children)), point),
         )
 
-    sched = build(best_children)
+    sched = build(searched)
     chosen = "search"
     if not point:
         # Discs: the search optimised the model; keep the best real schedule.
@@ -628,24 +799,4 @@ def best(
             alt = build(ch)
             if alt.makespan < sched.makespan:
                 sched, chosen = alt, name
-    sched.info.update(
-        {
-            "best": {
-                "start": start,
-                "start_makespans": start_ms,
-                "iterations": iterations,
-                "improvements": improvements,
-                "accepted": accepted,
-                "search_seconds": search_seconds,
-                "total_seconds": time.perf_counter() - t_start,
-                "model_makespan": best_score[0] / instance.speed,
-                "deterministic": max_iterations is not None and time_limit is None,
-                "returned": chosen,
-                "model": "point robots, geodesic: exact"
-                if point
-                else "discs: the search uses the model in which the waker stands at the "
-                "target (contact distances); the returned schedule uses the real legs",
-            }
-        }
-    )
-    return sched
+    return sched, chosen

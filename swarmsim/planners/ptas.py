@@ -256,6 +256,39 @@ def ptas(
         ``pixel_start``.
     """
     m = grid_size(eps, grid)
+    _check_options(max_exact, spanner, return_home, pixel_start)
+    handoff = pixel_start == "handoff"
+    pts = instance.positions
+    pix = pixelate(instance.domain, pts, m)
+    geo = GeodesicOracle(instance.free_space, pts)
+    roles = _PixelRoles.of(instance, pix, geo)
+    tree = _RepTree.build(instance, roles, pix.label, metric, max_exact, handoff)
+    routes = _ptas_routes(instance, tree, roles, pix, metric, spanner, return_home, handoff)
+    sched = Schedule.of_instance(instance, planner="ptas", metric=metric, routes=routes)
+    # -- measurements ------------------------------------------------------------------------
+    wake = sched.wake_time
+    rep_list = list(instance.awake) + roles.sleeping_reps
+    sched.info["ptas"] = {
+        "grid": m,
+        "eps": None if grid is not None else float(eps),
+        "pixel_side": pix.side,
+        "pixels_occupied": len(pix.polygons),
+        "nonconvex_pixels": _nonconvex_count(pix.polygons),
+        "representatives": len(rep_list),
+        "sleeping_representatives": len(roles.sleeping_reps),
+        "pixel_start": pixel_start,
+        "tree": "greedy" if tree.fallback else "exact",
+        "fallback": tree.fallback,
+        "tree_seconds": tree.seconds,
+        "tree_model_makespan": tree.model_makespan,
+        "tree_makespan": float(wake[rep_list].max()),
+        **_pixel_reach(roles, geo, wake, pix.side),
+    }
+    return sched
+
+
+def _check_options(max_exact: Any, spanner: Any, return_home: Any, pixel_start: Any) -> None:
+    """Raise :class:`PlannerError` for a bad ``max_exact`` .. ``pixel_start``."""
     if isinstance(max_exact, bool) or not isinstance(max_exact, (int, np.integer)):
         raise PlannerError(f"ptas option max_exact must be an integer, got {max_exact!r}")
     if not 0 <= max_exact <= HARD_LIMIT:
@@ -270,77 +303,169 @@ def ptas(
         raise PlannerError(
             f"ptas option pixel_start must be one of {', '.join(PIXEL_STARTS)}, got {pixel_start!r}"
         )
-    handoff = pixel_start == "handoff"
-    pts = instance.positions
-    n = instance.n_robots
-    r, v = instance.radius, instance.speed
-    pix = pixelate(instance.domain, pts, m)
-    n_pix = len(pix.polygons)
-    members = [np.flatnonzero(pix.label == p) for p in range(n_pix)]
-    awake_mask = np.zeros(n, dtype=bool)
-    awake_mask[list(instance.awake)] = True
-    geo = GeodesicOracle(instance.free_space, pts)
 
-    owner = np.zeros(n_pix, dtype=np.int64)
-    sleeping_reps: list[int] = []
-    mates: list[list[int]] = []
-    deputy = np.full(n_pix, -1, dtype=np.int64)
-    for p, mem in enumerate(members):
-        aw = mem[awake_mask[mem]]
-        if len(aw):
-            own = int(aw[0])
-        else:
-            c = pix.polygons[p].centroid
-            d2 = (pts[mem, 0] - c.x) ** 2 + (pts[mem, 1] - c.y) ** 2
-            own = int(mem[np.argmin(d2)])  # argmin: the first (lowest index) on ties
-            sleeping_reps.append(own)
-        owner[p] = own
-        rest = [int(i) for i in mem if not awake_mask[i] and i != own]
-        mates.append(rest)
-        if rest:
-            d = geo.pair_distances(np.full(len(rest), own), rest)
-            deputy[p] = rest[int(np.argmin(d))]
-    pixel_of = pix.label
-    roots = list(instance.awake)
 
-    # -- the representatives' tree -----------------------------------------------------
-    key = list(dict.fromkeys([*roots, *sleeping_reps, *deputy[deputy >= 0].tolist()]))
-    kix = {rb: i for i, rb in enumerate(key)}
-    km = make_metric(instance.domain, r, pts[key], metric)
-    s = len(sleeping_reps)
-    fallback: str | None = None
-    model_value: float | None = None
-    t0 = time.perf_counter()
-    if metric != "geodesic":
-        fallback = "greedy tree on the representatives: no exact VFTP program"
-    elif s > max_exact:
-        fallback = (
-            f"greedy tree on the representatives: {s} sleeping representatives exceed "
-            f"max_exact={max_exact}"
-        )
-    if s == 0:
-        children: dict[int, list[int]] = {}
-        fallback = None
-        model_value = 0.0
-    elif fallback is None:
-        children, value = _exact_tree(
-            km, kix, roots, sleeping_reps, owner, deputy, pixel_of, handoff
-        )
-        model_value = value / v
-    else:
+@dataclass(frozen=True)
+class _PixelRoles:
+    """Who is who in each pixel (module docstring, step 2).
+
+    Attributes
+    ----------
+    members : list of ndarray of int
+        The robots of each pixel, ascending.
+    awake_mask : ndarray of shape (N,), bool
+    owner : ndarray of shape (P,), int
+        Each pixel's first awake robot, else its representative.
+    sleeping_reps : list of int
+        The representatives of the pixels without an awake robot, in pixel order.
+    mates : list of list of int
+        Each pixel's sleepers other than its owner.
+    deputy : ndarray of shape (P,), int
+        The mate nearest the owner (geodesic), -1 without mates.
+    """
+
+    members: list[NDArray[np.int64]]
+    awake_mask: NDArray[np.bool_]
+    owner: NDArray[np.int64]
+    sleeping_reps: list[int]
+    mates: list[list[int]]
+    deputy: NDArray[np.int64]
+
+    @classmethod
+    def of(cls, instance: Instance, pix: Pixels, geo: GeodesicOracle) -> _PixelRoles:
+        pts = instance.positions
+        n_pix = len(pix.polygons)
+        members = [np.flatnonzero(pix.label == p) for p in range(n_pix)]
+        awake_mask = np.zeros(instance.n_robots, dtype=bool)
+        awake_mask[list(instance.awake)] = True
+        owner = np.zeros(n_pix, dtype=np.int64)
+        sleeping_reps: list[int] = []
+        mates: list[list[int]] = []
+        deputy = np.full(n_pix, -1, dtype=np.int64)
+        for p, mem in enumerate(members):
+            aw = mem[awake_mask[mem]]
+            if len(aw):
+                own = int(aw[0])
+            else:
+                c = pix.polygons[p].centroid
+                d2 = (pts[mem, 0] - c.x) ** 2 + (pts[mem, 1] - c.y) ** 2
+                own = int(mem[np.argmin(d2)])  # argmin: the first (lowest index) on ties
+                sleeping_reps.append(own)
+            owner[p] = own
+            rest = [int(i) for i in mem if not awake_mask[i] and i != own]
+            mates.append(rest)
+            if rest:
+                d = geo.pair_distances(np.full(len(rest), own), rest)
+                deputy[p] = rest[int(np.argmin(d))]
+        return cls(members, awake_mask, owner, sleeping_reps, mates, deputy)
+
+
+@dataclass(frozen=True)
+class _RepTree:
+    """The awakening tree on the representatives (module docstring, step 3).
+
+    Attributes
+    ----------
+    km : Metric
+        The planning metric over the key robots (roots, sleeping representatives,
+        deputies); ``kix`` maps a robot to its index there.
+    kix : dict of int -> int
+    children : dict of int -> list of int
+        Robot -> the representatives it wakes, in order.
+    fallback : str or None
+        Why the greedy tree was used instead of the exact program.
+    model_makespan : float or None
+        The exact program's value in time units (None for the greedy tree).
+    seconds : float
+        Time spent on the tree.
+    """
+
+    km: Metric
+    kix: dict[int, int]
+    children: dict[int, list[int]]
+    fallback: str | None
+    model_makespan: float | None
+    seconds: float
+
+    @classmethod
+    def build(
+        cls,
+        instance: Instance,
+        roles: _PixelRoles,
+        pixel_of: NDArray[np.int64],
+        metric: str,
+        max_exact: int,
+        handoff: bool,
+    ) -> _RepTree:
+        roots = list(instance.awake)
+        reps = roles.sleeping_reps
+        deputies = roles.deputy[roles.deputy >= 0].tolist()
+        key = list(dict.fromkeys([*roots, *reps, *deputies]))
+        kix = {rb: i for i, rb in enumerate(key)}
+        km = make_metric(instance.domain, instance.radius, instance.positions[key], metric)
+        s = len(reps)
+        fallback: str | None = None
+        t0 = time.perf_counter()
+        if metric != "geodesic":
+            fallback = "greedy tree on the representatives: no exact VFTP program"
+        elif s > max_exact:
+            fallback = (
+                f"greedy tree on the representatives: {s} sleeping representatives exceed "
+                f"max_exact={max_exact}"
+            )
+        if s == 0:
+            return cls(km, kix, {}, None, 0.0, time.perf_counter() - t0)
+        if fallback is None:
+            children, value = _exact_tree(
+                km, kix, roots, reps, roles.owner, roles.deputy, pixel_of, handoff
+            )
+            return cls(km, kix, children, None, value / instance.speed, time.perf_counter() - t0)
         log.warning("ptas: %s", fallback)
-        children = _greedy_tree(np.array(km.matrix()), kix, roots, sleeping_reps)
-    tree_seconds = time.perf_counter() - t0
+        children = _greedy_tree(np.array(km.matrix()), kix, roots, reps)
+        return cls(km, kix, children, fallback, None, time.perf_counter() - t0)
 
-    # -- routes ----------------------------------------------------------------------------
+
+def _ptas_routes(
+    instance: Instance,
+    tree: _RepTree,
+    roles: _PixelRoles,
+    pix: Pixels,
+    metric: str,
+    spanner: str,
+    return_home: bool,
+    handoff: bool,
+) -> list[Route]:
+    """The tree's legs, then each pixel's CFA appended to its team's routes."""
+    exact_legs = metric == "geodesic" and instance.radius == 0  # wake point == target's position
+    legs = _tree_legs(tree.children, roles, pix.label, tree.km, tree.kix, handoff, exact_legs)
+    for p in range(len(pix.polygons)):
+        sources, targets = _pixel_team(
+            p, tree.children, roles, legs, tree.km, instance.positions, handoff
+        )
+        if not targets:
+            continue
+        for route in _pixel_cfa(instance, sources, targets, metric, spanner, return_home):
+            legs.setdefault(route.robot, []).extend(route.legs)
+    return [Route(rb, tuple(ls)) for rb, ls in legs.items() if ls]
+
+
+def _tree_legs(
+    children: dict[int, list[int]],
+    roles: _PixelRoles,
+    pixel_of: NDArray[np.int64],
+    km: Metric,
+    kix: dict[int, int],
+    handoff: bool,
+    exact_legs: bool,
+) -> dict[int, list[Leg]]:
+    """Each tree robot's legs: the deputy first (hand-off), then its tree children."""
     legs: dict[int, list[Leg]] = {}
-    exact_legs = metric == "geodesic" and r == 0  # wake point == target's position
     for robot, kids in children.items():
         out: list[Leg] = []
         prev: int | None = None
         p = int(pixel_of[robot])
-        if handoff and robot == owner[p] and deputy[p] >= 0:
-            dep = int(deputy[p])
+        if handoff and robot == roles.owner[p] and roles.deputy[p] >= 0:
+            dep = int(roles.deputy[p])
             out.append(Leg(dep, km.leg(kix[robot], kix[dep])))
             prev = dep
         for u in kids:
@@ -353,61 +478,63 @@ def ptas(
             out.append(Leg(u, path))
             prev = u
         legs[robot] = out
-    for p in range(n_pix):
-        if not mates[p]:
-            continue
-        own = int(owner[p])
-        busy = bool(children.get(own))
-        # Awake robots of the pixel without tree duties help from the start.
-        idle = [
-            a for a in members[p].tolist() if awake_mask[a] and a != own and not children.get(a)
-        ]
-        if handoff and busy:
-            dep = int(deputy[p])
-            sources, targets = [dep, *idle], [i for i in mates[p] if i != dep]
-        else:
-            sources, targets = [own, *idle], mates[p]
-            if busy:  # after_tree: walk back home first
-                here = legs[own][-1].path[-1]
-                if not np.array_equal(here, pts[own]):
-                    legs[own].append(Leg(None, km.path(here, pts[own])))
-        if not targets:
-            continue
-        for route in _pixel_cfa(instance, sources, targets, metric, spanner, return_home):
-            legs.setdefault(route.robot, []).extend(route.legs)
-    routes = [Route(rb, tuple(ls)) for rb, ls in legs.items() if ls]
-    sched = Schedule.of_instance(instance, planner="ptas", metric=metric, routes=routes)
-    # -- measurements ------------------------------------------------------------------------
-    wake = sched.wake_time
+    return legs
+
+
+def _pixel_team(
+    p: int,
+    children: dict[int, list[int]],
+    roles: _PixelRoles,
+    legs: dict[int, list[Leg]],
+    km: Metric,
+    pts: NDArray[np.float64],
+    handoff: bool,
+) -> tuple[list[int], list[int]]:
+    """(sources, targets) of pixel ``p``'s CFA; an after-tree owner first walks home.
+
+    The walk home is appended to ``legs``.
+    """
+    if not roles.mates[p]:
+        return [], []
+    own = int(roles.owner[p])
+    busy = bool(children.get(own))
+    # Awake robots of the pixel without tree duties help from the start.
+    idle = [
+        a
+        for a in roles.members[p].tolist()
+        if roles.awake_mask[a] and a != own and not children.get(a)
+    ]
+    if handoff and busy:
+        dep = int(roles.deputy[p])
+        return [dep, *idle], [i for i in roles.mates[p] if i != dep]
+    if busy:  # after_tree: walk back home first
+        here = legs[own][-1].path[-1]
+        if not np.array_equal(here, pts[own]):
+            legs[own].append(Leg(None, km.path(here, pts[own])))
+    return [own, *idle], roles.mates[p]
+
+
+def _nonconvex_count(polygons: list[shapely.Polygon]) -> int:
+    """Pixels whose area falls short of their convex hull's (relative 1e-9)."""
+    return sum(1 for g in polygons if g.convex_hull.area - g.area > 1e-9 * g.convex_hull.area)
+
+
+def _pixel_reach(
+    roles: _PixelRoles, geo: GeodesicOracle, wake: NDArray[np.float64], side: float
+) -> dict[str, float]:
+    """The guarantee's measured terms: owner-to-member reach and pixel wake-up phase."""
     reach = 0.0
     phase = 0.0
-    for p, mem in enumerate(members):
+    for p, mem in enumerate(roles.members):
         if len(mem) > 1:
-            own = int(owner[p])
+            own = int(roles.owner[p])
             reach = max(reach, float(geo.pair_distances(np.full(len(mem), own), mem).max()))
             phase = max(phase, float(wake[mem].max() - wake[own]))
-    occupied = [pix.polygons[p] for p in range(n_pix)]
-    nonconvex = sum(1 for g in occupied if g.convex_hull.area - g.area > 1e-9 * g.convex_hull.area)
-    rep_list = roots + sleeping_reps
-    sched.info["ptas"] = {
-        "grid": m,
-        "eps": None if grid is not None else float(eps),
-        "pixel_side": pix.side,
-        "pixels_occupied": n_pix,
-        "nonconvex_pixels": nonconvex,
-        "representatives": len(rep_list),
-        "sleeping_representatives": s,
-        "pixel_start": pixel_start,
-        "tree": "greedy" if fallback else "exact",
-        "fallback": fallback,
-        "tree_seconds": tree_seconds,
-        "tree_model_makespan": model_value,
-        "tree_makespan": float(wake[rep_list].max()),
+    return {
         "pixel_reach_max": reach,
-        "pixel_reach_ratio": reach / (math.sqrt(2) * pix.side),
+        "pixel_reach_ratio": reach / (math.sqrt(2) * side),
         "pixel_phase_max": phase,
     }
-    return sched
 
 
 def _exact_tree(
