@@ -316,8 +316,17 @@ def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDA
     ScheduleError
         Naming the first violated property.
     """
-    scale = instance.domain.diagonal
-    tol = rtol * scale
+    tol = rtol * instance.domain.diagonal
+    _check_header(schedule, instance)
+    F_tol, P_tol = _tolerant_spaces(instance, tol)
+    _check_steiner(schedule.robots, instance.n_robots, F_tol)
+    segs, owners = _check_routes(schedule, instance, tol, P_tol)
+    _check_segments_free(segs, owners, F_tol)
+    return _check_times(schedule, instance.n_robots, rtol)
+
+
+def _check_header(schedule: Schedule, instance: Instance) -> None:
+    """Scenario robots first and as the instance's; awake set, radius, speed, metric."""
     n = instance.n_robots
     R = schedule.robots
     m = len(R)
@@ -333,6 +342,10 @@ def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDA
         raise ScheduleError("radius or speed differ from the instance's")
     if schedule.metric not in ("geodesic", "visibility"):
         raise ScheduleError(f"unknown metric {schedule.metric!r}")
+
+
+def _tolerant_spaces(instance: Instance, tol: float) -> tuple[Any, Any]:
+    """The free space and the domain, widened by ``tol`` and prepared: (F_tol, P_tol)."""
     P = instance.domain.polygon
     # The free space, slightly widened: float wake points may sit a rounding error outside,
     # and the kernel's free space replaces round corners by chords that cut up to 0.5% of r
@@ -342,9 +355,27 @@ def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDA
     P_tol = P.buffer(tol)
     shapely.prepare(F_tol)
     shapely.prepare(P_tol)
+    return F_tol, P_tol
+
+
+def _check_steiner(R: NDArray[np.float64], n: int, F_tol: Any) -> None:
+    """Every Steiner robot (rows ``n:`` of ``R``) in the free space."""
+    m = len(R)
     if m > n and not shapely.intersects_xy(F_tol, R[n:, 0], R[n:, 1]).all():
         bad = n + int(np.flatnonzero(~shapely.intersects_xy(F_tol, R[n:, 0], R[n:, 1]))[0])
         raise ScheduleError(f"Steiner robot {bad} at {R[bad].tolist()} is not in the free space")
+
+
+def _check_routes(
+    schedule: Schedule, instance: Instance, tol: float, P_tol: Any
+) -> tuple[list[NDArray[np.float64]], list[tuple[int, int]]]:
+    """One route per known robot, connected legs, wake legs ending in contact or sight.
+
+    Returns the routes' segments (arrays of shape (K, 2, 2)) and the (robot, leg) of each
+    segment, for the free-space test.
+    """
+    R = schedule.robots
+    m = len(R)
     seen: set[int] = set()
     segs: list[NDArray[np.float64]] = []
     owners: list[tuple[int, int]] = []
@@ -368,34 +399,59 @@ def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDA
                 segs.append(np.stack([p[:-1], p[1:]], axis=1))
                 owners.extend([(route.robot, k)] * (len(p) - 1))
             here = p[-1]
-            j = leg.target
-            if j is None:
-                continue
-            if not 0 <= j < m:
-                raise ScheduleError(f"robot {route.robot} leg {k}: unknown target {j}")
-            if schedule.metric == "geodesic":
-                gap = float(np.hypot(*(here - R[j])))
-                if gap > 2 * instance.radius + tol:
-                    raise ScheduleError(
-                        f"robot {route.robot} leg {k} ends {gap:.6g} from its target {j}, "
-                        f"more than the contact distance {2 * instance.radius:g}"
-                    )
-            else:
-                sight = shapely.linestrings([here, R[j]])
-                if not (np.allclose(here, R[j]) or P_tol.covers(sight)):
-                    raise ScheduleError(
-                        f"robot {route.robot} leg {k} ends at {here.tolist()}, which does not "
-                        f"see its target {j}"
-                    )
-    if segs:
-        all_segs = np.concatenate(segs)
-        inside = shapely.covers(F_tol, shapely.linestrings(all_segs))
-        if not inside.all():
-            i = int(np.flatnonzero(~inside)[0])
-            robot, k = owners[i]
+            if leg.target is not None:
+                _check_wake_end(schedule, instance, route.robot, k, here, leg.target, tol, P_tol)
+    return segs, owners
+
+
+def _check_wake_end(
+    schedule: Schedule,
+    instance: Instance,
+    robot: int,
+    k: int,
+    here: NDArray[np.float64],
+    j: int,
+    tol: float,
+    P_tol: Any,
+) -> None:
+    """Leg ``k`` of ``robot``, ending at ``here``, wakes ``j``: a known robot, in reach."""
+    R = schedule.robots
+    if not 0 <= j < len(R):
+        raise ScheduleError(f"robot {robot} leg {k}: unknown target {j}")
+    if schedule.metric == "geodesic":
+        gap = float(np.hypot(*(here - R[j])))
+        if gap > 2 * instance.radius + tol:
             raise ScheduleError(
-                f"robot {robot} leg {k} leaves the free space on segment {all_segs[i].tolist()}"
+                f"robot {robot} leg {k} ends {gap:.6g} from its target {j}, "
+                f"more than the contact distance {2 * instance.radius:g}"
             )
+    else:
+        sight = shapely.linestrings([here, R[j]])
+        if not (np.allclose(here, R[j]) or P_tol.covers(sight)):
+            raise ScheduleError(
+                f"robot {robot} leg {k} ends at {here.tolist()}, which does not see its target {j}"
+            )
+
+
+def _check_segments_free(
+    segs: list[NDArray[np.float64]], owners: list[tuple[int, int]], F_tol: Any
+) -> None:
+    """Every route segment inside the (widened) free space, tested in one vectorised call."""
+    if not segs:
+        return
+    all_segs = np.concatenate(segs)
+    inside = shapely.covers(F_tol, shapely.linestrings(all_segs))
+    if not inside.all():
+        i = int(np.flatnonzero(~inside)[0])
+        robot, k = owners[i]
+        raise ScheduleError(
+            f"robot {robot} leg {k} leaves the free space on segment {all_segs[i].tolist()}"
+        )
+
+
+def _check_times(schedule: Schedule, n: int, rtol: float) -> NDArray[np.float64]:
+    """Everyone woken; claimed wake times, woken_by and makespans as recomputed."""
+    m = schedule.n_robots
     wake, by = timeline(m, schedule.awake, schedule.speed, schedule.routes)
     never = np.flatnonzero(~np.isfinite(wake))
     if len(never):

@@ -48,7 +48,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from swarmsim.schedule import Schedule
+from swarmsim.schedule import Leg, Schedule
 from swarmsim.simulation import kernels
 
 __all__ = ["Controller", "Host", "Routes"]
@@ -132,21 +132,27 @@ class Routes:
         self.last = np.full(m, -1, dtype=np.int64)
         self.first_leg = np.zeros(m, dtype=np.int64)
         self.end_leg = np.zeros(m, dtype=np.int64)
+        self.leg_paths: list[NDArray[np.float64]] = []
+        owner = self._flatten(schedule, tol)
+        self._pack_points()
+        self._pack_steering(owner)
+        self._link_wake_legs()
+
+    def _flatten(self, schedule: Schedule, tol: float) -> NDArray[np.int64]:
+        """Concatenate the routes into points and leg rows; returns each point's robot.
+
+        Sets ``pts``, ``cum``, the per-robot offsets and bounds, and the per-leg arrays
+        (``leg_robot`` .. ``mirror``, ``leg_paths``).
+        """
         pts: list[NDArray[np.float64]] = []
         cums: list[NDArray[np.float64]] = []
-        leg_robot: list[int] = []
-        leg_target: list[int] = []
-        leg_s0: list[float] = []
-        leg_s1: list[float] = []
-        skip_to: list[float] = []
-        mirror: list[bool] = []
-        self.leg_paths: list[NDArray[np.float64]] = []
         owners: list[NDArray[np.int64]] = []
+        rows: list[tuple[int, int, float, float, float, bool]] = []
         n_pts = 0
         offset = 0.0
         for route in schedule.routes:
             i = route.robot
-            legs = [g for g in route.legs]
+            legs = list(route.legs)
             if not legs:
                 continue
             path = np.concatenate([g.path for g in legs] + [legs[-1].path[-1:]])
@@ -156,34 +162,10 @@ class Routes:
             self.last[i] = n_pts + len(path) - 1
             self.base[i] = offset
             self.total[i] = s[-1]
-            self.first_leg[i] = len(leg_robot)
-            at = 0
-            bounds = []
-            for g in legs:
-                bounds.append((s[at], s[at + len(g.path) - 1]))
-                at += len(g.path)
-            for k, g in enumerate(legs):
-                self.leg_paths.append(g.path)
-                leg_robot.append(i)
-                leg_target.append(-1 if g.target is None else g.target)
-                leg_s0.append(float(bounds[k][0]))
-                leg_s1.append(float(bounds[k][1]))
-                nxt = legs[k + 1] if k + 1 < len(legs) else None
-                back = (
-                    nxt is not None
-                    and nxt.target is None
-                    and float(np.hypot(*(nxt.path[-1] - g.path[0]))) <= tol
-                )
-                skip_to.append(float(bounds[k + 1][1]) if back else _NAN)
-                mirror.append(
-                    bool(
-                        back
-                        and nxt is not None
-                        and nxt.path.shape == g.path.shape
-                        and np.allclose(nxt.path, g.path[::-1], rtol=0.0, atol=tol)
-                    )
-                )
-            self.end_leg[i] = len(leg_robot)
+            self.first_leg[i] = len(rows)
+            rows.extend(_leg_rows(i, legs, s, tol))
+            self.leg_paths.extend(g.path for g in legs)
+            self.end_leg[i] = len(rows)
             pts.append(path)
             cums.append(offset + s)
             owners.append(np.full(len(path), i, dtype=np.int64))
@@ -192,23 +174,33 @@ class Routes:
             offset += s[-1] + 1.0
         self.pts = np.concatenate(pts) if pts else np.zeros((0, 2))
         self.cum = np.concatenate(cums) if cums else np.zeros(0)
+        self.leg_robot = np.array([r[0] for r in rows], dtype=np.int64)
+        self.leg_target = np.array([r[1] for r in rows], dtype=np.int64)
+        self.leg_s0 = np.array([r[2] for r in rows])
+        self.leg_s1 = np.array([r[3] for r in rows])
+        self.skip_to = np.array([r[4] for r in rows])
+        self.mirror = np.array([r[5] for r in rows], dtype=bool)
+        return np.concatenate(owners) if owners else np.zeros(0, dtype=np.int64)
+
+    def _pack_points(self) -> None:
+        """Segment vectors, inverse lengths and the per-point ``table``."""
         dp = np.zeros_like(self.pts)
         if len(self.pts) > 1:
             dp[:-1] = self.pts[1:] - self.pts[:-1]
         ln = np.hypot(dp[:, 0], dp[:, 1])
         self.dp = dp
         self.inv = np.divide(1.0, ln, out=np.zeros_like(ln), where=ln > 0)
-        self.leg_robot = np.array(leg_robot, dtype=np.int64)
-        self.leg_target = np.array(leg_target, dtype=np.int64)
         # Points packed for row gathers (one 64-byte row, one cache line): x, y, dx, dy, cum,
         # inv, the segment's length and inv squared.
         length = np.divide(1.0, self.inv, out=np.zeros_like(ln), where=self.inv > 0)
         self.table = np.column_stack(
             [self.pts, self.dp, self.cum, self.inv, length, self.inv * self.inv]
         )
+
+    def _pack_steering(self, owner: NDArray[np.int64]) -> None:
+        """The per-segment line coefficients and the ``steer`` rows the kernel reads."""
         # Along segment p the route point at (local) arc length s is (ax + s bx, ay + s by);
         # end_local[p] is the local arc length where segment p ends (inf for a route's last).
-        owner = np.concatenate(owners) if owners else np.zeros(0, dtype=np.int64)
         local = self.cum - self.base[owner]
         self.bx = self.inv * self.dp[:, 0]
         self.by = self.inv * self.dp[:, 1]
@@ -226,10 +218,9 @@ class Routes:
         self.steer[:, 2] = self.ay
         self.steer[:, 3] = self.bx
         self.steer[:, 4] = self.by
-        self.leg_s0 = np.array(leg_s0)
-        self.leg_s1 = np.array(leg_s1)
-        self.skip_to = np.array(skip_to)
-        self.mirror = np.array(mirror, dtype=bool)
+
+    def _link_wake_legs(self) -> None:
+        """``next_wake`` and ``leave`` of every leg."""
         # After leg k: the next wake leg of the same robot (or its end_leg), and the arc
         # length where the robot next needs attention (that leg's start, or the route end).
         n_legs = len(self.leg_robot)
@@ -269,6 +260,45 @@ class Routes:
             0
         ]
         return out
+
+
+def _leg_rows(
+    robot: int, legs: list[Leg], s: NDArray[np.float64], tol: float
+) -> list[tuple[int, int, float, float, float, bool]]:
+    """One row per leg of ``robot``: (robot, target, s0, s1, skip_to, mirror).
+
+    ``s`` is the arc length at the route's points (the legs' paths concatenated).
+    """
+    at = 0
+    bounds = []
+    for g in legs:
+        bounds.append((s[at], s[at + len(g.path) - 1]))
+        at += len(g.path)
+    rows = []
+    for k, g in enumerate(legs):
+        nxt = legs[k + 1] if k + 1 < len(legs) else None
+        back = (
+            nxt is not None
+            and nxt.target is None
+            and float(np.hypot(*(nxt.path[-1] - g.path[0]))) <= tol
+        )
+        mirror = bool(
+            back
+            and nxt is not None
+            and nxt.path.shape == g.path.shape
+            and np.allclose(nxt.path, g.path[::-1], rtol=0.0, atol=tol)
+        )
+        rows.append(
+            (
+                robot,
+                -1 if g.target is None else g.target,
+                float(bounds[k][0]),
+                float(bounds[k][1]),
+                float(bounds[k + 1][1]) if back else _NAN,
+                mirror,
+            )
+        )
+    return rows
 
 
 class Host(Protocol):

@@ -115,8 +115,13 @@ class World:
         # default 0.1 is absolute and would allow deep penetration of small discs).
         space.collision_slop = 0.005 * self.radius
         self.space = space
+        self._add_walls(domain)
+        self._add_robots(positions, awake)
+        self._index_records()
+        self._listen()
 
-        # -- walls
+    def _add_walls(self, domain: Domain) -> None:
+        """A static segment per ring edge, told its neighbours; sets ``seg_a``, ``seg_b``."""
         seg_a: list[NDArray[np.float64]] = []
         seg_b: list[NDArray[np.float64]] = []
         self._wall_index: dict[pymunk.Shape, int] = {}
@@ -126,7 +131,7 @@ class World:
             k = len(ring)
             for i in range(k):
                 a, b = ring[i], ring[(i + 1) % k]
-                seg = pymunk.Segment(space.static_body, tuple(a), tuple(b), 0.0)
+                seg = pymunk.Segment(self.space.static_body, tuple(a), tuple(b), 0.0)
                 seg.set_neighbors(tuple(ring[(i - 1) % k]), tuple(ring[(i + 2) % k]))
                 seg.friction = 0.0
                 seg.elasticity = 0.0
@@ -136,13 +141,14 @@ class World:
                 seg_a.append(a)
                 seg_b.append(b)
                 walls.append(seg)
-        space.add(*walls)
+        self.space.add(*walls)
         self.seg_a = np.array(seg_a, dtype=np.float64).reshape(-1, 2)
         self.seg_b = np.array(seg_b, dtype=np.float64).reshape(-1, 2)
 
-        # -- robots, in index order
+    def _add_robots(self, positions: NDArray[np.float64], awake: NDArray[np.bool_]) -> None:
+        """One kinematic disc per robot, in index order; then wake the awake ones."""
         self._awake_filter = pymunk.ShapeFilter(
-            group=_GHOST_GROUP if ghost else 0, categories=_ROBOT_CAT, mask=_ALL
+            group=_GHOST_GROUP if self.ghost else 0, categories=_ROBOT_CAT, mask=_ALL
         )
         self._asleep_filter = pymunk.ShapeFilter(categories=_ROBOT_CAT, mask=_ALL)
         self.bodies: list[pymunk.Body] = []
@@ -156,7 +162,7 @@ class World:
             shape.elasticity = 0.0
             shape.collision_type = ASLEEP
             shape.filter = self._asleep_filter
-            space.add(body, shape)
+            self.space.add(body, shape)
             self.bodies.append(body)
             self.shapes.append(shape)
             self._robot_of[shape] = i
@@ -164,9 +170,10 @@ class World:
         for j in np.flatnonzero(awake).tolist():
             self.wake(j)
 
-        # -- batch buffers: records follow the native body order (bodies, then static)
+    def _index_records(self) -> None:
+        """Map robots to batch records (native body order: bodies, then static); buffers."""
         ids = pymunk.batch.Buffer()
-        pymunk.batch.get_space_bodies(space, pymunk.batch.BodyFields.BODY_ID, ids)
+        pymunk.batch.get_space_bodies(self.space, pymunk.batch.BodyFields.BODY_ID, ids)
         order = np.frombuffer(ids.int_buf(), dtype=np.uintp).astype(np.int64)
         index_of = {int(b.id): i for i, b in enumerate(self.bodies)}
         self._record_robot = np.array([index_of.get(int(k), -1) for k in order], dtype=np.int64)
@@ -180,11 +187,13 @@ class World:
         self._force_buf.set_float_buf(self._force.reshape(-1))
         self._state_buf = pymunk.batch.Buffer()
 
-        # -- collision events
+    def _listen(self) -> None:
+        """The collision handlers and the event lists they fill."""
         self.contacts: list[tuple[int, int]] = []
         self.wall_pairs: dict[tuple[int, int], int] = {}
         self.robot_pairs: dict[tuple[int, int], int] = {}
         self._pairs_cache: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None
+        space = self.space
         space.on_collision(AWAKE, ASLEEP, begin=self._touch_sleeper, separate=self._leave_robot)
         space.on_collision(AWAKE, AWAKE, begin=self._touch_robot, separate=self._leave_robot)
         space.on_collision(AWAKE, WALL, begin=self._touch_wall, separate=self._leave_wall)
