@@ -1,47 +1,88 @@
 """swarmsim: freeze-tag planning inside polygons, executed in 2D physics.
 
-The stable surface is listed in ``__all__``; everything else may move.
+The stable surface is listed in ``__all__``; everything else may move.  The orchestration
+layer (:mod:`swarmsim.pipeline`: :func:`plan_scenario`, :func:`run_scenario`,
+:func:`compare_planners`) is what the command line calls and what programs should call.
 """
 
 from swarmsim.errors import (
+    CliError,
     InvalidDomainError,
     InvalidInstanceError,
+    OutputError,
     PlannerError,
+    RecordingError,
+    RenderError,
+    ReportError,
+    RingError,
     ScenarioError,
     ScheduleError,
+    SimulationError,
     SwarmsimError,
     UnreachableError,
 )
 from swarmsim.geometry.domain import Domain
 from swarmsim.instance import Instance
 from swarmsim.metrics import distance_matrix
+from swarmsim.pipeline import (
+    Comparison,
+    PlannedRun,
+    PlannerChoice,
+    RunResult,
+    choose_planner,
+    compare_planners,
+    plan_scenario,
+    run_scenario,
+)
 from swarmsim.planners import plan, planner_names
+from swarmsim.report import Report, build_report
 from swarmsim.scenario import Scenario, load_scenario, save_scenario
-from swarmsim.schedule import Leg, Route, Schedule, verify
-from swarmsim.simulation import Recording, simulate
+from swarmsim.schedule import NOBODY, Leg, Route, Schedule, verify
+from swarmsim.simulation import Recording, RunSettings, RunStats, SimulationSettings, simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "NOBODY",
+    "CliError",
+    "Comparison",
     "Domain",
     "Instance",
     "InvalidDomainError",
     "InvalidInstanceError",
     "Leg",
+    "OutputError",
+    "PlannedRun",
+    "PlannerChoice",
     "PlannerError",
     "Recording",
+    "RecordingError",
+    "RenderError",
+    "Report",
+    "ReportError",
+    "RingError",
     "Route",
+    "RunResult",
+    "RunSettings",
+    "RunStats",
     "Scenario",
     "ScenarioError",
     "Schedule",
     "ScheduleError",
+    "SimulationError",
+    "SimulationSettings",
     "SwarmsimError",
     "UnreachableError",
     "__version__",
+    "build_report",
+    "choose_planner",
+    "compare_planners",
     "distance_matrix",
     "load_scenario",
     "plan",
+    "plan_scenario",
     "planner_names",
+    "run_scenario",
     "save_scenario",
     "simulate",
     "verify",

@@ -1,7 +1,10 @@
 """The ``swarmsim`` command.  ``main(argv) -> int``; every user mistake is one line on stderr.
 
-Subcommands register themselves in :data:`COMMANDS` through :func:`command`; each gets its
-own argparse sub-parser and returns an exit code.
+Argument parsing and printing only: what is planned, simulated and reported is decided by
+:mod:`swarmsim.pipeline` (the planner table, planning at the simulation radius, the
+settings layers) and the library modules it calls.  Subcommands register themselves in
+:data:`COMMANDS` through :func:`command`; each gets its own argparse sub-parser and
+returns an exit code.
 """
 
 from __future__ import annotations
@@ -16,11 +19,11 @@ from typing import Any
 import numpy as np
 
 from swarmsim import __version__
-from swarmsim.errors import SwarmsimError
+from swarmsim.errors import CliError, SwarmsimError
 from swarmsim.io import write_json
 from swarmsim.metrics import METRICS, distance_matrix
 
-__all__ = ["main"]
+__all__ = ["CliError", "build_parser", "main"]
 
 log = logging.getLogger("swarmsim")
 
@@ -93,10 +96,6 @@ def _options(pairs: list[str] | None) -> dict[str, Any]:
     return out
 
 
-class CliError(SwarmsimError, ValueError):
-    """A command-line argument is malformed."""
-
-
 def _plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="scenario file (TOML)")
     p.add_argument("--planner", help="planner name (default: [planner].method or greedy)")
@@ -115,43 +114,10 @@ def _plan_args(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _plan_spanner(sc: Any, sched: Any) -> Any:
-    """The CFA plan's spanner edges (rebuilt as cfa builds them), or None for other plans."""
-    opts = sched.info.get("cfa")
-    if sched.planner != "cfa" or not isinstance(opts, dict):
-        return None
-    from swarmsim.geometry.spanner import build_spanner
-    from swarmsim.planners.steiner import steiner_robots
-
-    inst = sc.instance
-    extra, vertex = steiner_robots(inst, opts.get("steiner", "paper"))
-    pts = np.vstack([inst.positions, extra]) if len(extra) else inst.positions
-    if not np.array_equal(pts, sched.robots):
-        return None
-    vidx = np.concatenate([np.full(inst.n_robots, -1, dtype=np.int64), vertex])
-    sp = build_spanner(inst.free_space, pts, kind=opts.get("spanner", "vrw"), vertex_index=vidx)
-    return np.asarray(sp.edges, dtype=np.int64).reshape(-1, 2)
-
-
-def plan_from_scenario(
-    sc: Any, planner: str | None, metric: str | None, options: dict[str, Any]
-) -> tuple[Any, str, str]:
-    """Plan a scenario: command-line choices override its [planner] table."""
-    from swarmsim.planners import plan
-
-    table = dict(sc.planner)
-    t_method, t_metric = table.pop("method", None), table.pop("metric", None)
-    method = planner or t_method or "greedy"
-    met = metric or t_metric or "geodesic"
-    # The table's options belong to the table's planner only.
-    opts = {**(table if t_method in (None, method) else {}), **options}
-    return plan(sc.instance, method=method, metric=met, **opts), method, met
-
-
 @command("plan", "plan an awakening schedule", _plan_args)
 def _plan(args: argparse.Namespace) -> int:
+    from swarmsim.pipeline import plan_scenario
     from swarmsim.scenario import load_scenario
-    from swarmsim.schedule import verify
 
     sc = load_scenario(args.scenario)
     png_size = None
@@ -161,26 +127,33 @@ def _plan(args: argparse.Namespace) -> int:
         check_output(args.png, (".png",))  # before planning: fail fast
         table = options_from_table(sc.render)
         png_size = parse_size(args.size, what="--size") if args.size else table.get("size")
-    sched, method, met = plan_from_scenario(sc, args.planner, args.metric, _options(args.option))
-    verify(sched, sc.instance)
+    planned = plan_scenario(
+        sc, planner=args.planner, metric=args.metric, options=_options(args.option)
+    )
+    sched = planned.schedule
     if args.png:
+        from swarmsim.planners.cfa import schedule_spanner
         from swarmsim.render import plan_png
 
+        spanner = schedule_spanner(planned.instance, sched)
         plan_png(
             sched,
             sc.instance.domain,
             args.png,
-            spanner_edges=_plan_spanner(sc, sched),
+            spanner_edges=spanner.edges if spanner is not None else None,
             size=png_size or (800, 800),
         )
         log.info("wrote %s", args.png)
     if args.json:
-        write_json(args.json, sched.to_json())
+        write_json(args.json, sched.to_dict())
         if args.json == "-":
             return 0
     lb = sched.info["lower_bounds"]["best"]
     ratio = sched.makespan / lb if lb > 0 else float("inf")
-    print(f"{sc.name}: {sc.instance.n_robots} robots, planner {method}, metric {met}")
+    choice = planned.choice
+    print(
+        f"{sc.name}: {sc.instance.n_robots} robots, planner {choice.method}, metric {choice.metric}"
+    )
     print(f"  makespan      {sched.makespan:.4f}")
     if sched.n_robots > sched.n_scenario:
         print(
@@ -201,31 +174,28 @@ def _spanner_args(p: argparse.ArgumentParser) -> None:
 
 @command("spanner", "bounded-degree visibility spanner of robots and Steiner robots", _spanner_args)
 def _spanner(args: argparse.Namespace) -> int:
-    from swarmsim.geometry.spanner import build_spanner
-    from swarmsim.planners.steiner import steiner_robots
+    from swarmsim.planners.cfa import cfa_spanner
     from swarmsim.scenario import load_scenario
 
     sc = load_scenario(args.scenario)
-    inst = sc.instance
-    extra, vertex = steiner_robots(inst, args.steiner)
-    pts = np.vstack([inst.positions, extra])
-    vidx = np.concatenate([np.full(inst.n_robots, -1, dtype=np.int64), vertex])
-    sp = build_spanner(inst.free_space, pts, kind=args.kind, vertex_index=vidx)
-    edges = np.asarray(sp.edges, dtype=np.int64).reshape(-1, 2)
+    built = cfa_spanner(sc.instance, args.steiner, args.kind)
+    pts, edges = built.points, built.edges
     if args.json:
         write_json(
             args.json,
             {
                 "kind": args.kind,
                 "points": pts.tolist(),
-                "steiner": [i >= inst.n_robots for i in range(len(pts))],
+                "steiner": [i >= built.n_robots for i in range(len(pts))],
                 "edges": edges.tolist(),
             },
         )
         if args.json == "-":
             return 0
     deg = np.bincount(edges.ravel(), minlength=len(pts)) if len(edges) else np.zeros(1, int)
-    print(f"{sc.name}: {args.kind} spanner over {inst.n_robots} robots + {len(extra)} Steiner")
+    print(
+        f"{sc.name}: {args.kind} spanner over {built.n_robots} robots + {built.n_steiner} Steiner"
+    )
     print(f"  edges {len(edges)}, max degree {int(deg.max())}")
     return 0
 
@@ -241,7 +211,10 @@ def _run_args(p: argparse.ArgumentParser) -> None:
         "and sight for visibility plans)",
     )
     p.add_argument(
-        "--ghost", action="store_true", default=None, help="awake robots pass through each other"
+        "--ghost",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="awake robots pass through each other (default: [simulation].ghost or no)",
     )
     p.add_argument(
         "--report",
@@ -336,53 +309,25 @@ def _render_outputs(rec: Any, report: Any, plan: dict[str, Any], quiet: bool = F
 
 @command("run", "plan a scenario and execute the plan in 2D physics", _run_args)
 def _run(args: argparse.Namespace) -> int:
-    import dataclasses
-
-    from swarmsim.errors import InvalidInstanceError
+    from swarmsim.pipeline import run_scenario
     from swarmsim.report import summary_table
     from swarmsim.scenario import load_scenario
-    from swarmsim.simulation.run import (
-        RADIUS_FRACTION,
-        SimulationError,
-        default_radius,
-        largest_radius,
-        resolve_settings,
-        simulate,
-    )
 
     sc = load_scenario(args.scenario)
     video = None if args.no_render else _video_plan(args, sc.render, sc.name)
     if video is not None and not args.report:
         args.report = f"renders/{sc.name}-report.json"
-    table = resolve_settings(
-        sc.simulation,
-        _options(args.set),
-        {"trigger": args.trigger, "ghost": args.ghost, "seed": args.seed},
+    result = run_scenario(
+        sc,
+        planner=args.planner,
+        metric=args.metric,
+        options=_options(args.option),
+        settings=_options(args.set),
+        trigger=args.trigger,
+        ghost=args.ghost,
+        seed=args.seed,
     )
-    inst = sc.instance
-    planned_sc = sc
-    if inst.radius == 0:
-        r_sim = float(table["radius"]) if table["radius"] is not None else default_radius(inst)
-        source = (
-            "[simulation] radius"
-            if table["radius"] is not None
-            else f"{RADIUS_FRACTION:.1%} of the domain's diagonal"
-        )
-        try:
-            planned_sc = dataclasses.replace(sc, instance=inst.replace(radius=r_sim))
-        except InvalidInstanceError as exc:
-            fit = largest_radius(inst.domain, inst.positions)
-            raise SimulationError(
-                f"{args.scenario}: the robots are points, simulated as discs of radius "
-                f"{r_sim:g} ({source}): {exc}; the largest radius they allow is {fit:.6g} "
-                f"(set [simulation] radius, or -S radius={fit * 0.9:.3g})"
-            ) from None
-        log.info("point robots simulated and planned as discs of radius %g", r_sim)
-    sched, method, met = plan_from_scenario(
-        planned_sc, args.planner, args.metric, _options(args.option)
-    )
-    rec = simulate(inst, sched, settings=table)
-    report = rec.report()
+    rec, report = result.recording, result.report.to_dict()
     if args.recording:
         rec.save(args.recording)
     if args.report:
@@ -392,8 +337,12 @@ def _run(args: argparse.Namespace) -> int:
                 _render_outputs(rec, report, video, quiet=True)
             return 0
     if not args.quiet:
-        print(f"{sc.name}: {inst.n_robots} robots, planner {method}, metric {met}")
-        print(summary_table(report))
+        choice = result.choice
+        print(
+            f"{sc.name}: {sc.instance.n_robots} robots, planner {choice.method}, "
+            f"metric {choice.metric}"
+        )
+        print(summary_table(result.report))
     if video is not None:
         _render_outputs(rec, report, video, quiet=args.quiet)
     return 0
@@ -422,21 +371,23 @@ def _compare_args(p: argparse.ArgumentParser) -> None:
         default="greedy,cfa,ptas,exact,best",
         help="comma-separated planner names (default greedy,cfa,ptas,exact,best)",
     )
-    p.add_argument("--metric", choices=METRICS, default="geodesic")
+    p.add_argument("--metric", choices=METRICS, help="default: [planner].metric or geodesic")
     p.add_argument(
         "-O",
         "--option",
         action="append",
         metavar="PLANNER.KEY=VALUE",
-        help="an option for one planner, repeatable (e.g. -O best.time_limit=10)",
+        help="an option for one planner, repeatable (e.g. -O best.time_limit=10); the "
+        "[planner] table's options count for its own method",
     )
+    p.add_argument("--json", metavar="PATH", help="write the comparison as JSON here ('-': stdout)")
 
 
 @command("compare", "plan a scenario with several planners, side by side", _compare_args)
 def _compare(args: argparse.Namespace) -> int:
-    from swarmsim.planners import plan, planner_names
+    from swarmsim.pipeline import choose_planner, compare_planners
+    from swarmsim.planners import planner_names
     from swarmsim.scenario import load_scenario
-    from swarmsim.schedule import verify
 
     sc = load_scenario(args.scenario)
     names = [n.strip() for n in args.planners.split(",") if n.strip()]
@@ -450,21 +401,32 @@ def _compare(args: argparse.Namespace) -> int:
         if not dot or name not in per:
             raise CliError(f"-O {key}: expected PLANNER.KEY=VALUE with a planner of --planners")
         per[name][opt] = value
-    print(f"{sc.name}: {sc.instance.n_robots} robots, metric {args.metric}")
+    metric = choose_planner(sc, metric=args.metric).metric
+    rows = compare_planners(sc, names, metric=metric, options=per)
+    if args.json:
+        write_json(
+            args.json,
+            {
+                "scenario": sc.name,
+                "n_robots": sc.instance.n_robots,
+                "metric": metric,
+                "planners": [row.to_dict() for row in rows],
+            },
+        )
+        if args.json == "-":
+            return 0
+    print(f"{sc.name}: {sc.instance.n_robots} robots, metric {metric}")
     print(f"  {'planner':<8} {'makespan':>10} {'lower bd':>10} {'ratio':>7} {'time s':>8}  note")
-    for n in names:
-        try:
-            sched = plan(sc.instance, method=n, metric=args.metric, **per[n])
-        except SwarmsimError as exc:
-            print(f"  {n:<8} {'-':>10} {'-':>10} {'-':>7} {'-':>8}  refused: {exc}")
+    for row in rows:
+        n, sched = row.choice.method, row.schedule
+        if sched is None:
+            print(f"  {n:<8} {'-':>10} {'-':>10} {'-':>7} {'-':>8}  refused: {row.refused}")
             continue
-        verify(sched, sc.instance)
-        lb = sched.info["lower_bounds"]["best"]
-        ratio = f"{sched.makespan / lb:.3f}" if lb > 0 else "-"
+        ratio = f"{row.ratio:.3f}" if row.ratio is not None else "-"
         extra = sched.n_robots - sched.n_scenario
         note = f"{extra} Steiner robots" if extra else ""
         print(
-            f"  {n:<8} {sched.makespan:>10.4f} {lb:>10.4f} {ratio:>7} "
+            f"  {n:<8} {sched.makespan:>10.4f} {row.lower_bound:>10.4f} {ratio:>7} "
             f"{sched.info['planning_time']:>8.3f}  {note}"
         )
     return 0
@@ -506,6 +468,15 @@ def build_parser() -> argparse.ArgumentParser:
     for name, (help_text, add_args, fn) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         add_args(p)
+        # Also after the subcommand; SUPPRESS keeps an unset flag from overwriting the
+        # main parser's value.
+        p.add_argument(
+            "-v",
+            "--verbose",
+            action="store_true",
+            default=argparse.SUPPRESS,
+            help="log progress to stderr",
+        )
         p.set_defaults(handler=fn)
     return parser
 

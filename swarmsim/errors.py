@@ -4,16 +4,44 @@ Every error a user can cause derives from :class:`SwarmsimError`; the ones raise
 validating input at a boundary also derive from :class:`ValueError`, so that generic code
 that catches ``ValueError`` keeps working.  The CLI turns any ``SwarmsimError`` into one line
 on stderr and exit code 2.
+
+The tree::
+
+    SwarmsimError
+    ├── InvalidDomainError        the polygonal domain          (geometry.domain)
+    │   └── RingError             one ring, before the domain names it (geometry.rings)
+    ├── InvalidInstanceError      robots, awake set, radius, speed (instance)
+    │   └── UnreachableError      a robot no awake robot can reach
+    ├── ScenarioError             a scenario file: "<file>: <field>: <what>" (scenario)
+    ├── ScheduleError             a schedule that does not fit its instance (schedule.verify)
+    ├── PlannerError              a planner asked for what it cannot do (planners)
+    ├── SimulationError           a simulation setting or radius (simulation)
+    ├── RecordingError            a recording file or an inconsistent Recording
+    ├── ReportError               a malformed Report JSON (report)
+    ├── RenderError               a size, frame rate, extension or undrawable value (render)
+    ├── OutputError               an output path that cannot be written (io, render)
+    └── CliError                  a malformed command-line argument (cli)
+
+Every class except :class:`SwarmsimError` itself also derives from :class:`ValueError`.
+The modules named above re-export the classes they raise, so that
+``from swarmsim.io import OutputError`` keeps working.
 """
 
 from __future__ import annotations
 
 __all__ = [
+    "CliError",
     "InvalidDomainError",
     "InvalidInstanceError",
+    "OutputError",
     "PlannerError",
+    "RecordingError",
+    "RenderError",
+    "ReportError",
+    "RingError",
     "ScenarioError",
     "ScheduleError",
+    "SimulationError",
     "SwarmsimError",
     "UnreachableError",
 ]
@@ -72,3 +100,31 @@ class ScheduleError(SwarmsimError, ValueError):
 
 class PlannerError(SwarmsimError, ValueError):
     """A planner was asked for something it cannot do (unknown method or option, limits)."""
+
+
+class RingError(InvalidDomainError):
+    """A ring cannot be normalised; the message says why (the caller adds which ring)."""
+
+
+class SimulationError(SwarmsimError, ValueError):
+    """The simulation cannot run as asked (bad setting, radius that does not fit...)."""
+
+
+class RecordingError(SwarmsimError, ValueError):
+    """A recording file is missing, unreadable or corrupt, or a Recording is inconsistent."""
+
+
+class ReportError(SwarmsimError, ValueError):
+    """A Report JSON cannot be read back (wrong format tag, missing key, wrong type)."""
+
+
+class RenderError(SwarmsimError, ValueError):
+    """Something cannot be rendered as asked: a size, frame rate, extension or recording."""
+
+
+class OutputError(SwarmsimError, ValueError):
+    """An output file cannot be written where asked."""
+
+
+class CliError(SwarmsimError, ValueError):
+    """A command-line argument is malformed."""

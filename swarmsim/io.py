@@ -12,13 +12,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from swarmsim.errors import SwarmsimError
+from swarmsim.errors import OutputError
 
 __all__ = ["OutputError", "atomic_output", "jsonable", "write_json", "write_text"]
-
-
-class OutputError(SwarmsimError, ValueError):
-    """An output file cannot be written where asked."""
 
 
 def jsonable(value: Any) -> Any:

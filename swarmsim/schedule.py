@@ -9,6 +9,10 @@ the first moment a waker reaches the end of a leg aimed at it.
 Dijkstra over wake events) and :func:`verify` checks a schedule against its instance with
 nothing but shapely predicates and that recomputation: it shares no code with the planners
 or the geometry kernel.
+
+"Woken by nobody" (initially awake, or never woken) is :data:`NOBODY` (-1) in every
+Python value (``Schedule.woken_by``, ``Recording.woken_by``); the JSON formats write it
+as ``null`` (Schedule and Report JSON) or keep -1 (the recording's int64 array).
 """
 
 from __future__ import annotations
@@ -25,9 +29,11 @@ from numpy.typing import ArrayLike, NDArray
 from swarmsim.errors import ScheduleError
 from swarmsim.instance import Instance
 
-__all__ = ["FORMAT", "Leg", "Route", "Schedule", "timeline", "verify"]
+__all__ = ["FORMAT", "NOBODY", "Leg", "Route", "Schedule", "timeline", "verify"]
 
 FORMAT = "swarmsim.schedule/1"
+#: The waker of a robot woken by nobody (initially awake, or never woken).
+NOBODY = -1
 # Allowed cut into the true free space's round corners, as a fraction of the radius.
 _CHORD = 0.01
 
@@ -89,7 +95,10 @@ class Schedule:
     radius, speed : float
     wake_time : ndarray of shape (M,)
         Planned wake time per robot (0 for the initially awake).
-    woken_by : tuple of (int or None)
+    woken_by : ndarray of shape (M,), int64
+        The planned waker of each robot; :data:`NOBODY` (-1) for the initially awake
+        and the never woken.  Given as a sequence with ``None`` for nobody, it is
+        converted.
     routes : tuple of Route
     makespan : float
         Largest wake time over the scenario robots.
@@ -107,11 +116,17 @@ class Schedule:
     radius: float
     speed: float
     wake_time: NDArray[np.float64]
-    woken_by: tuple[int | None, ...]
+    woken_by: NDArray[np.int64]
     routes: tuple[Route, ...]
     makespan: float
     makespan_all: float
     info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        by: Any = self.woken_by
+        if not (isinstance(by, np.ndarray) and by.dtype.kind in "iu"):
+            by = [NOBODY if b is None else int(b) for b in by]
+        object.__setattr__(self, "woken_by", _ro(by, np.int64))
 
     @property
     def n_robots(self) -> int:
@@ -182,8 +197,8 @@ class Schedule:
         )
 
     # -- JSON --------------------------------------------------------------------------
-    def to_json(self) -> dict[str, Any]:
-        """The Schedule JSON (a dict of plain Python values)."""
+    def to_dict(self) -> dict[str, Any]:
+        """The Schedule JSON as a dict of plain Python values (nobody: ``null``)."""
         return {
             "format": FORMAT,
             "planner": self.planner,
@@ -194,7 +209,7 @@ class Schedule:
             "radius": self.radius,
             "speed": self.speed,
             "wake_time": self.wake_time.tolist(),
-            "woken_by": list(self.woken_by),
+            "woken_by": [None if b == NOBODY else b for b in self.woken_by.tolist()],
             "makespan": self.makespan,
             "makespan_all": self.makespan_all,
             "routes": [
@@ -208,8 +223,9 @@ class Schedule:
         }
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> Schedule:
-        """Read a Schedule JSON dict back; the stored times are kept as claimed.
+    def from_dict(cls, data: dict[str, Any]) -> Schedule:
+        """Read a Schedule JSON dict (:meth:`to_dict`) back; the stored times are kept as
+        claimed.
 
         Raises
         ------
@@ -235,7 +251,7 @@ class Schedule:
                 radius=float(data["radius"]),
                 speed=float(data["speed"]),
                 wake_time=_ro([math.inf if t is None else t for t in data["wake_time"]]),
-                woken_by=tuple(None if b is None else int(b) for b in data["woken_by"]),
+                woken_by=_ro([NOBODY if b is None else int(b) for b in data["woken_by"]], np.int64),
                 routes=routes,
                 makespan=float(data["makespan"]),
                 makespan_all=float(data["makespan_all"]),
@@ -250,7 +266,7 @@ def timeline(
     awake: tuple[int, ...] | list[int],
     speed: float,
     routes: tuple[Route, ...] | list[Route],
-) -> tuple[NDArray[np.float64], tuple[int | None, ...]]:
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Wake times recomputed from routes alone.
 
     Each robot starts its route at its wake time and advances by ``length / speed``; the
@@ -259,10 +275,11 @@ def timeline(
     Returns
     -------
     wake_time : ndarray of shape (n,), float64 (``inf`` for robots never woken)
-    woken_by : tuple of (int or None), length n
+    woken_by : ndarray of shape (n,), int64 (:data:`NOBODY` for the initially awake and
+        the never woken)
     """
     wake = np.full(n, math.inf)
-    by: list[int | None] = [None] * n
+    by = np.full(n, NOBODY, dtype=np.int64)
     by_robot: dict[int, list[Route]] = {}
     for r in routes:
         by_robot.setdefault(r.robot, []).append(r)
@@ -285,7 +302,7 @@ def timeline(
                     wake[j] = clock
                     by[j] = robot
                     heapq.heappush(heap, (clock, robot, j))
-    return wake, tuple(by)
+    return wake, by
 
 
 def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDArray[np.float64]:

@@ -58,7 +58,7 @@ def test_same_seed_same_schedule() -> None:
     a = _plan(inst, seed=5)
     b = _plan(inst, seed=5)
     assert a.makespan == b.makespan
-    assert a.woken_by == b.woken_by
+    assert np.array_equal(a.woken_by, b.woken_by)
     assert np.array_equal(a.wake_time, b.wake_time)
     assert a.info["best"]["iterations"] == b.info["best"]["iterations"] == FIXED["max_iterations"]
 

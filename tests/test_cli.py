@@ -45,7 +45,7 @@ def test_unreachable_robot_is_one_line_error(tmp_path: Path) -> None:
 def test_plan_json_verifies(tmp_path: Path) -> None:
     out = tmp_path / "s.json"
     assert main(["plan", str(OFFICE), "--planner", "greedy", "--json", str(out)]) == 0
-    sched = swarmsim.Schedule.from_json(json.loads(out.read_text()))
+    sched = swarmsim.Schedule.from_dict(json.loads(out.read_text()))
     swarmsim.verify(sched, swarmsim.load_scenario(OFFICE).instance)
     assert sched.planner == "greedy"
 

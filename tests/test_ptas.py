@@ -200,7 +200,7 @@ def test_cli_plans_with_ptas_and_exact(tmp_path: Path) -> None:
     for planner, opts in (("ptas", ["-O", "eps=0.25"]), ("ptas", ["-O", "grid=3"]), ("exact", [])):
         out = tmp_path / f"{planner}.json"
         assert main(["plan", str(sc), "--planner", planner, *opts, "--json", str(out)]) == 0
-        sched = swarmsim.Schedule.from_json(json.loads(out.read_text()))
+        sched = swarmsim.Schedule.from_dict(json.loads(out.read_text()))
         swarmsim.verify(sched, swarmsim.load_scenario(sc).instance)
         assert sched.planner == planner
     assert main(["plan", str(sc), "--planner", "ptas", "-O", "eps=0"]) == 2

@@ -75,7 +75,7 @@ def test_report_has_the_documented_keys_and_values() -> None:
     assert list(sched.wake_time) == [0.0, 4.0, 7.0, 8.0]
     # Robot 2 woken late (7.5), robot 3 (Steiner) by robot 2 instead of 1, at 9.
     rec = _recording([0.0, 4.0, 7.5, 9.0], [-1, 0, 0, 2], [False] * 4)
-    rep = build_report(rec)
+    rep = build_report(rec).to_dict()
     for key in KEYS:
         assert key in rep
     assert rep["format"] == FORMAT
@@ -115,7 +115,7 @@ def test_report_has_the_documented_keys_and_values() -> None:
 def test_never_woken_and_stuck_robots() -> None:
     inf = math.inf
     rec = _recording([0.0, 4.0, inf, inf], [-1, 0, -1, -1], [True, False, False, False])
-    rep = build_report(rec)
+    rep = build_report(rec).to_dict()
     assert rep["never_woken"] == [2, 3]
     assert rep["stuck"] == [0]
     assert rep["executed_makespan"] is None and rep["makespan_ratio"] is None
@@ -147,7 +147,7 @@ def test_zero_makespan_ratio_is_one() -> None:
         domain=swarmsim.Domain([(-1, -1), (2, -1), (2, 1), (-1, 1)]),
         settings={"trigger": "sight"},
     )
-    rep = build_report(rec)
+    rep = build_report(rec).to_dict()
     assert rep["planned_makespan"] == rep["executed_makespan"] == 0.0
     assert rep["makespan_ratio"] == 1.0
     assert rep["robots"][1]["trigger"] == "sight"

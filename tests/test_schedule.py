@@ -46,7 +46,7 @@ def test_timeline_hand_example_exact_times() -> None:
     inst = _line_instance()
     s = _hand_schedule(inst)
     assert s.wake_time.tolist() == [0.0, 3.0, 8.0]
-    assert s.woken_by == (None, 0, 1)
+    assert s.woken_by.tolist() == [swarmsim.NOBODY, 0, 1]
     assert s.makespan == 8.0
     np.testing.assert_array_equal(verify(s, inst), [0.0, 3.0, 8.0])
 
@@ -80,7 +80,7 @@ def test_unwoken_robot_is_inf_and_refused() -> None:
 def test_json_round_trip_through_text() -> None:
     inst = _line_instance()
     s = _hand_schedule(inst)
-    data = json.loads(json.dumps(s.to_json()))
+    data = json.loads(json.dumps(s.to_dict()))
     assert data["format"] == "swarmsim.schedule/1"
     for key in (
         "planner",
@@ -97,16 +97,16 @@ def test_json_round_trip_through_text() -> None:
         "routes",
     ):
         assert key in data
-    back = Schedule.from_json(data)
+    back = Schedule.from_dict(data)
     np.testing.assert_array_equal(back.wake_time, s.wake_time)
-    assert back.to_json() == s.to_json()
+    assert back.to_dict() == s.to_dict()
     verify(back, inst)
 
 
 def _tampered(s: Schedule, **changes: object) -> Schedule:
-    data = s.to_json()
+    data = s.to_dict()
     data.update(changes)
-    return Schedule.from_json(data)
+    return Schedule.from_dict(data)
 
 
 def test_verify_refuses_wrong_claimed_time() -> None:
@@ -156,6 +156,6 @@ def test_verify_refuses_other_instance() -> None:
         verify(s, other)
 
 
-def test_from_json_refuses_other_format() -> None:
+def test_from_dict_refuses_other_format() -> None:
     with pytest.raises(swarmsim.ScheduleError, match="format"):
-        Schedule.from_json({"format": "nope"})
+        Schedule.from_dict({"format": "nope"})

@@ -243,7 +243,7 @@ def test_robot_that_cannot_pass_ends_stuck_within_the_time_limit() -> None:
     assert rep["never_woken"] == [2]
     assert rep["stuck"] and all(sched.routes[0].robot == i or i in (0, 1) for i in rep["stuck"])
     assert rep["simulation"]["end_reason"] == "every moving robot stuck"
-    assert rep["simulation"]["end_time"] < rec.settings["time_limit"]
+    assert rep["simulation"]["end_time"] < rec.settings.time_limit
     assert rep["robots"][2]["executed"] is None
 
 
@@ -253,7 +253,7 @@ def test_time_limit_ends_a_run() -> None:
     rec = simulate(inst, sched, time_limit=10.0)
     rep = rec.report()
     assert rep["simulation"]["end_reason"] == "time limit"
-    assert 10.0 <= rep["simulation"]["end_time"] < 10.0 + 2 * rec.settings["dt"]
+    assert 10.0 <= rep["simulation"]["end_time"] < 10.0 + 2 * rec.settings.dt
     assert rep["never_woken"] and rep["executed_makespan"] is None
 
 
@@ -364,7 +364,7 @@ def test_point_robots_are_replanned_for_the_simulation_radius() -> None:
     sched = swarmsim.plan(inst, "greedy")  # for points
     rec = simulate(inst, sched, ghost=True)
     r = default_radius(inst)
-    assert rec.settings["radius"] == r and rec.settings["replanned"] is True
+    assert rec.settings.radius == r and rec.settings.replanned is True
     assert rec.schedule.radius == r  # the executed schedule is the one planned for discs
     rep = rec.report()
     assert rep["radius"] == {"scenario": 0.0, "planned": r, "simulated": r, "replanned": True}
@@ -430,9 +430,9 @@ def test_recording_round_trip(tmp_path: Path) -> None:
         got, want = getattr(back, name), getattr(rec, name)
         assert got.dtype == want.dtype
         np.testing.assert_array_equal(got, want)
-    assert back.schedule.to_json() == rec.schedule.to_json()
+    assert back.schedule.to_dict() == rec.schedule.to_dict()
     assert back.domain == rec.domain
-    assert dict(back.settings) == dict(rec.settings)
+    assert back.settings == rec.settings and back.stats == rec.stats
     assert json.dumps(back.report()) == json.dumps(rec.report())
     assert not list(tmp_path.glob(".*part"))  # no temporary file left behind
 

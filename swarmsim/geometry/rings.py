@@ -14,11 +14,9 @@ from fractions import Fraction
 import numpy as np
 from numpy.typing import NDArray
 
+from swarmsim.errors import RingError
+
 __all__ = ["RingError", "normalise_ring", "signed_area"]
-
-
-class RingError(ValueError):
-    """A ring cannot be normalised; the message says why (the caller adds which ring)."""
 
 
 def signed_area(ring: NDArray[np.float64]) -> float:

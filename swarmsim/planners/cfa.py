@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,14 +32,71 @@ from scipy.sparse.csgraph import connected_components
 
 from swarmsim.errors import PlannerError
 from swarmsim.geometry.domain import Domain
-from swarmsim.geometry.spanner import build_spanner
+from swarmsim.geometry.spanner import Spanner, build_spanner
 from swarmsim.instance import Instance
 from swarmsim.metrics import Metric, make_metric
 from swarmsim.planners.registry import register
 from swarmsim.planners.steiner import steiner_robots
 from swarmsim.schedule import Leg, Route, Schedule
 
-__all__ = ["EdgeLegs", "cfa", "cfa_routes"]
+__all__ = ["CfaSpanner", "EdgeLegs", "cfa", "cfa_routes", "cfa_spanner", "schedule_spanner"]
+
+
+@dataclass(frozen=True, eq=False)
+class CfaSpanner:
+    """The points, vertex indices and spanner a cfa plan uses.
+
+    Attributes
+    ----------
+    points : ndarray of shape (M, 2), float64
+        The instance's robots in order, then the Steiner robots (``spanner.points``).
+    vertex : ndarray of shape (M,), int64
+        The free-space vertex each point stands on, -1 for none (every robot).
+    n_robots : int
+        The instance's robots: points ``n_robots ..`` are Steiner robots.
+    spanner : Spanner
+        Over ``points``.
+    """
+
+    points: NDArray[np.float64]
+    vertex: NDArray[np.int64]
+    n_robots: int
+    spanner: Spanner
+
+    @property
+    def n_steiner(self) -> int:
+        return len(self.points) - self.n_robots
+
+    @property
+    def edges(self) -> NDArray[np.int64]:
+        """(E, 2) int64 edges into ``points``."""
+        return np.asarray(self.spanner.edges, dtype=np.int64).reshape(-1, 2)
+
+
+def cfa_spanner(instance: Instance, steiner: str = "paper", kind: str = "vrw") -> CfaSpanner:
+    """Steiner robots of the set ``steiner`` and the ``kind`` spanner over robots and them.
+
+    Raises
+    ------
+    PlannerError
+        Unknown Steiner set or spanner kind.
+    """
+    extra, extra_vertex = steiner_robots(instance, steiner)
+    n = instance.n_robots
+    pts = np.vstack([instance.positions, extra]) if len(extra) else instance.positions
+    vertex = np.concatenate([np.full(n, -1, dtype=np.int64), extra_vertex])
+    sp = build_spanner(instance.free_space, pts, kind=kind, vertex_index=vertex)
+    return CfaSpanner(points=sp.points, vertex=vertex, n_robots=n, spanner=sp)
+
+
+def schedule_spanner(instance: Instance, schedule: Schedule) -> CfaSpanner | None:
+    """The spanner a cfa ``schedule`` of ``instance`` was planned on, rebuilt from the
+    options it records; None for other schedules (or one of another instance)."""
+    opts = schedule.info.get("cfa")
+    if schedule.planner != "cfa" or not isinstance(opts, dict):
+        return None
+    built = cfa_spanner(instance, opts.get("steiner", "paper"), opts.get("spanner", "vrw"))
+    return built if np.array_equal(built.points, schedule.robots) else None
 
 
 @register(
@@ -55,20 +113,16 @@ def cfa(
     """Constant-factor algorithm on a bounded-degree spanner (paper, Theorems 1 and 2)."""
     if not isinstance(return_home, bool):
         raise PlannerError(f"cfa option return_home must be true or false, got {return_home!r}")
-    extra, extra_vertex = steiner_robots(instance, steiner)
+    built = cfa_spanner(instance, steiner, spanner)
     n = instance.n_robots
-    pts = np.vstack([instance.positions, extra]) if len(extra) else instance.positions
-    vertex = np.concatenate([np.full(n, -1, dtype=np.int64), extra_vertex])
-    fs = instance.free_space
-    sp = build_spanner(fs, pts, kind=spanner, vertex_index=vertex)
-    edges = np.asarray(sp.edges, dtype=np.int64).reshape(-1, 2)
+    pts, edges = built.points, built.edges
     legs = EdgeLegs(instance.domain, instance.radius, pts, instance.awake, metric, edges)
     routes = cfa_routes(legs, instance.speed, instance.awake, n, return_home)
     stats = {
         "spanner": spanner,
         "steiner": steiner,
         "return_home": return_home,
-        "n_steiner": len(extra),
+        "n_steiner": built.n_steiner,
         "spanner_edges": len(edges),
         "geodesic_links": len(legs.links),
         "spanner_max_degree": int(np.bincount(edges.ravel(), minlength=len(pts)).max())

@@ -30,8 +30,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from swarmsim.errors import SwarmsimError
-from swarmsim.io import OutputError, atomic_output
+from swarmsim.errors import OutputError, RenderError
+from swarmsim.io import atomic_output
 
 if TYPE_CHECKING:  # pragma: no cover
     from swarmsim.render.frames import FrameRenderer
@@ -55,10 +55,6 @@ _LAZY = {
     "plan_png": "swarmsim.render.plots",
     "wake_times_png": "swarmsim.render.plots",
 }
-
-
-class RenderError(SwarmsimError, ValueError):
-    """Something cannot be rendered as asked: a size, frame rate, extension or recording."""
 
 
 def __getattr__(name: str) -> Any:

@@ -10,15 +10,15 @@ File layout (``format`` = ``"swarmsim.recording/1"``)::
     times          (F,)         frame times
     positions      (F, M, 2)    robot centres per frame
     wake_time      (M,)         executed wake times (inf: never woken)
-    woken_by       (M,)         int64, -1: none / initially awake
-    trigger        (M,)         int8, 0 none, 1 contact, 2 sight
+    woken_by       (M,)         int64, -1 (NOBODY): never woken / initially awake
+    trigger        (M,)         int8, 0 none, 1 contact, 2 sight (index into TRIGGERS)
     stuck          (M,)         bool
     outer          (V, 2)       the domain's outer ring
     holes          (H, 2)       every hole's vertices, concatenated
     hole_sizes     (K,)         int64, vertices per hole
     schedule       0-d str      the Schedule JSON
-    settings       0-d str      JSON object
-    stats          0-d str      JSON object (counters of the run, versions)
+    settings       0-d str      JSON object (RunSettings.to_dict)
+    stats          0-d str      JSON object (RunStats.to_dict; {} for a hand-made recording)
 """
 
 from __future__ import annotations
@@ -31,30 +31,25 @@ import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from swarmsim.errors import ScheduleError, SwarmsimError
+from swarmsim.errors import RecordingError, ScheduleError, SwarmsimError
 from swarmsim.geometry.domain import Domain
 from swarmsim.io import atomic_output
 from swarmsim.schedule import Schedule
+from swarmsim.simulation.settings import TRIGGERS, RunSettings
+from swarmsim.simulation.stats import RunStats
 
 __all__ = ["FORMAT", "TRIGGERS", "Recording", "RecordingError"]
 
 FORMAT = "swarmsim.recording/1"
-#: Trigger codes of :attr:`Recording.trigger`: index = code.
-TRIGGERS = ("none", "contact", "sight")
 
 _ARRAYS = ("times", "positions", "wake_time", "woken_by", "trigger", "stuck")
 _TEXTS = ("format", "schedule", "settings", "stats")
 _RINGS = ("outer", "holes", "hole_sizes")
-
-
-class RecordingError(SwarmsimError, ValueError):
-    """A recording file is missing, unreadable or corrupt, or a Recording is inconsistent."""
 
 
 def _ro(a: ArrayLike, dtype: Any) -> NDArray[Any]:
@@ -113,7 +108,8 @@ class Recording:
     wake_time : ndarray of shape (M,), float64
         Executed wake time; ``inf`` if never woken, 0 for the initially awake.
     woken_by : ndarray of shape (M,), int64
-        The robot that woke each robot; -1 if none or initially awake.
+        The robot that woke each robot; :data:`~swarmsim.schedule.NOBODY` (-1) if never
+        woken or initially awake.
     trigger : ndarray of shape (M,), int8
         How each robot was woken: 0 none (or initially awake), 1 contact, 2 sight
         (:data:`TRIGGERS`).
@@ -123,11 +119,14 @@ class Recording:
     schedule : Schedule
         The executed schedule (planned paths and times).
     domain : Domain
-    settings : Mapping[str, Any]
-        The simulation settings (trigger, ghost, dt, frame_rate, time_limit, radius, seed,
-        ...), JSON-able.
-    stats : Mapping[str, Any]
-        Counters of the run (steps, end time and reason, wall penetrations, versions), JSON-able.
+    settings : RunSettings
+        The settings of the run (trigger, ghost, dt, frame_rate, time_limit, radius, seed,
+        ...).  A mapping is read with :meth:`RunSettings.from_layers` (a hand-made
+        recording may give only some, e.g. ``{"radius": 0.3}``).
+    stats : RunStats or None
+        Counters of the run (steps, end time and reason, wall penetrations, versions);
+        None for a hand-made recording.  A mapping is read with :meth:`RunStats.from_dict`
+        (an empty one means None).
 
     Raises
     ------
@@ -143,8 +142,8 @@ class Recording:
     stuck: NDArray[np.bool_]
     schedule: Schedule
     domain: Domain
-    settings: Mapping[str, Any]
-    stats: Mapping[str, Any] = field(default_factory=dict)
+    settings: RunSettings = field(default_factory=RunSettings)
+    stats: RunStats | None = None
 
     def __post_init__(self) -> None:
         conv = {
@@ -157,8 +156,14 @@ class Recording:
         }
         for name, dtype in conv.items():
             object.__setattr__(self, name, _ro(getattr(self, name), dtype))
-        object.__setattr__(self, "settings", MappingProxyType(_plain(self.settings)))
-        object.__setattr__(self, "stats", MappingProxyType(_plain(self.stats)))
+        try:
+            if not isinstance(self.settings, RunSettings):
+                object.__setattr__(self, "settings", RunSettings.from_layers(self.settings))
+            if isinstance(self.stats, Mapping):
+                stats = RunStats.from_dict(self.stats) if self.stats else None
+                object.__setattr__(self, "stats", stats)
+        except SwarmsimError as exc:
+            raise RecordingError(f"inconsistent recording: {exc}") from None
         m = self.schedule.n_robots
         f = len(self.times) if self.times.ndim == 1 else -1
         problems = []
@@ -187,10 +192,16 @@ class Recording:
         return TRIGGERS[int(self.trigger[i])]
 
     def report(self) -> dict[str, Any]:
-        """The Report JSON of this run (see :func:`swarmsim.report.build_report`)."""
+        """The Report JSON of this run, as a dict (a convenience for JSON consumers).
+
+        ``swarmsim.report.build_report(recording)`` gives the typed
+        :class:`~swarmsim.report.Report`; this is its :meth:`~swarmsim.report.Report.to_dict`.
+        """
+        # Imported here: the report module reads recordings through a protocol and does not
+        # import this module, so the dependency runs one way only.
         from swarmsim.report import build_report
 
-        return build_report(self)
+        return build_report(self).to_dict()
 
     # -- files ---------------------------------------------------------------------------
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -220,9 +231,9 @@ class Recording:
             "outer": np.asarray(self.domain.outer),
             "holes": np.concatenate(holes) if holes else np.zeros((0, 2)),
             "hole_sizes": np.array([len(h) for h in holes], dtype=np.int64),
-            "schedule": np.array(_dumps(self.schedule.to_json())),
-            "settings": np.array(_dumps(self.settings)),
-            "stats": np.array(_dumps(self.stats)),
+            "schedule": np.array(_dumps(self.schedule.to_dict())),
+            "settings": np.array(_dumps(self.settings.to_dict())),
+            "stats": np.array(_dumps(self.stats.to_dict() if self.stats is not None else {})),
         }
         with atomic_output(p) as tmp, open(tmp, "wb") as fh:
             np.savez(fh, allow_pickle=False, **arrays)
@@ -238,33 +249,7 @@ class Recording:
             archive, a wrong format tag, a missing array, bad JSON, or shapes that disagree.
         """
         name = os.fsdecode(path)
-        try:
-            raw = Path(name).read_bytes()
-        except FileNotFoundError:
-            raise RecordingError(f"{name}: no such file") from None
-        except IsADirectoryError:
-            raise RecordingError(f"{name}: is a folder, not a recording") from None
-        except OSError as exc:
-            raise RecordingError(f"{name}: cannot read the file: {exc.strerror or exc}") from None
-        try:
-            npz = np.load(io.BytesIO(raw), allow_pickle=False)
-        except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
-            raise RecordingError(f"{name}: not a swarmsim recording (.npz): {exc}") from None
-        if not isinstance(npz, np.lib.npyio.NpzFile):
-            raise RecordingError(f"{name}: not a swarmsim recording (.npz archive expected)")
-        with npz:
-            missing = [k for k in (*_TEXTS, *_ARRAYS, *_RINGS) if k not in npz.files]
-            if "format" in missing:
-                raise RecordingError(f"{name}: not a swarmsim recording (no 'format' entry)")
-            try:
-                data = {k: npz[k] for k in npz.files}
-            except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
-                raise RecordingError(f"{name}: corrupt archive: {exc}") from None
-        tag = str(data["format"])
-        if tag != FORMAT:
-            raise RecordingError(f"{name}: format {tag!r} is not {FORMAT!r}")
-        if missing:
-            raise RecordingError(f"{name}: corrupt recording: missing {', '.join(missing)}")
+        data = _read_archive(name)
         texts: dict[str, Any] = {}
         for key in ("schedule", "settings", "stats"):
             try:
@@ -272,21 +257,21 @@ class Recording:
             except (json.JSONDecodeError, ValueError) as exc:
                 raise RecordingError(f"{name}: corrupt {key} JSON: {exc}") from None
         try:
-            schedule = Schedule.from_json(texts["schedule"])
+            schedule = Schedule.from_dict(texts["schedule"])
         except ScheduleError as exc:
             raise RecordingError(f"{name}: corrupt schedule: {exc}") from None
-        try:
-            sizes = np.asarray(data["hole_sizes"], dtype=np.int64)
-            flat = np.asarray(data["holes"], dtype=np.float64).reshape(-1, 2)
-            if sizes.sum() != len(flat) or (sizes < 0).any():
-                raise ValueError("hole sizes do not match the hole vertices")
-            holes = np.split(flat, np.cumsum(sizes)[:-1]) if len(sizes) else []
-            domain = Domain(np.asarray(data["outer"], dtype=np.float64), holes)
-        except (ValueError, SwarmsimError) as exc:
-            raise RecordingError(f"{name}: corrupt domain: {exc}") from None
+        domain = _read_domain(name, data)
         for key in ("settings", "stats"):
             if not isinstance(texts[key], dict):
                 raise RecordingError(f"{name}: corrupt {key}: expected a JSON object")
+        try:
+            settings = RunSettings.from_layers(texts["settings"])
+        except SwarmsimError as exc:
+            raise RecordingError(f"{name}: corrupt settings: {exc}") from None
+        try:
+            stats = RunStats.from_dict(texts["stats"]) if texts["stats"] else None
+        except RecordingError as exc:
+            raise RecordingError(f"{name}: corrupt {exc}") from None
         try:
             return cls(
                 times=data["times"],
@@ -297,8 +282,8 @@ class Recording:
                 stuck=data["stuck"],
                 schedule=schedule,
                 domain=domain,
-                settings=texts["settings"],
-                stats=texts["stats"],
+                settings=settings,
+                stats=stats,
             )
         except RecordingError as exc:
             raise RecordingError(f"{name}: {exc}") from None
@@ -307,5 +292,50 @@ class Recording:
         awake = int(np.isfinite(self.wake_time).sum())
         return (
             f"Recording(robots={self.n_robots}, frames={self.n_frames}, "
-            f"awake={awake}/{self.n_robots}, trigger={self.settings.get('trigger')!r})"
+            f"awake={awake}/{self.n_robots}, trigger={self.settings.trigger!r})"
         )
+
+
+def _read_archive(name: str) -> dict[str, NDArray[Any]]:
+    """Every entry of the ``.npz`` file ``name``, checked for the format tag and entries."""
+    try:
+        raw = Path(name).read_bytes()
+    except FileNotFoundError:
+        raise RecordingError(f"{name}: no such file") from None
+    except IsADirectoryError:
+        raise RecordingError(f"{name}: is a folder, not a recording") from None
+    except OSError as exc:
+        raise RecordingError(f"{name}: cannot read the file: {exc.strerror or exc}") from None
+    try:
+        npz = np.load(io.BytesIO(raw), allow_pickle=False)
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+        raise RecordingError(f"{name}: not a swarmsim recording (.npz): {exc}") from None
+    if not isinstance(npz, np.lib.npyio.NpzFile):
+        raise RecordingError(f"{name}: not a swarmsim recording (.npz archive expected)")
+    with npz:
+        missing = [k for k in (*_TEXTS, *_ARRAYS, *_RINGS) if k not in npz.files]
+        if "format" in missing:
+            raise RecordingError(f"{name}: not a swarmsim recording (no 'format' entry)")
+        try:
+            data = {k: npz[k] for k in npz.files}
+        except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+            raise RecordingError(f"{name}: corrupt archive: {exc}") from None
+    tag = str(data["format"])
+    if tag != FORMAT:
+        raise RecordingError(f"{name}: format {tag!r} is not {FORMAT!r}")
+    if missing:
+        raise RecordingError(f"{name}: corrupt recording: missing {', '.join(missing)}")
+    return data
+
+
+def _read_domain(name: str, data: Mapping[str, NDArray[Any]]) -> Domain:
+    """The domain of a recording file's rings."""
+    try:
+        sizes = np.asarray(data["hole_sizes"], dtype=np.int64)
+        flat = np.asarray(data["holes"], dtype=np.float64).reshape(-1, 2)
+        if sizes.sum() != len(flat) or (sizes < 0).any():
+            raise ValueError("hole sizes do not match the hole vertices")
+        holes = np.split(flat, np.cumsum(sizes)[:-1]) if len(sizes) else []
+        return Domain(np.asarray(data["outer"], dtype=np.float64), holes)
+    except (ValueError, SwarmsimError) as exc:
+        raise RecordingError(f"{name}: corrupt domain: {exc}") from None

@@ -20,57 +20,46 @@ Order of one iteration at physics time ``t_n``:
 
 from __future__ import annotations
 
-import difflib
 import logging
 import math
 import time as _time
 from collections import deque
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from swarmsim.errors import InvalidInstanceError, SwarmsimError
+from swarmsim.errors import SimulationError, SwarmsimError
 from swarmsim.instance import Instance
-from swarmsim.schedule import Schedule, verify
+from swarmsim.schedule import NOBODY, Schedule, verify
 from swarmsim.simulation.controller import Controller, Routes
+from swarmsim.simulation.radius import (
+    as_discs,
+    check_fit,
+    default_radius,
+    largest_radius,
+    simulation_radius,
+)
 from swarmsim.simulation.recording import Recording
-from swarmsim.simulation.triggers import CONTACT, TRIGGER_CODES, Trigger, event_points
+from swarmsim.simulation.settings import RunSettings, SimulationSettings
+from swarmsim.simulation.stats import RunStats
+from swarmsim.simulation.triggers import CONTACT, Trigger, event_points
 from swarmsim.simulation.world import World
 
 __all__ = [
-    "SETTINGS",
     "Simulation",
     "SimulationError",
     "default_radius",
     "largest_radius",
     "prepare",
-    "resolve_settings",
     "simulate",
 ]
 
 log = logging.getLogger(__name__)
 
-#: Setting name -> default (None: derived from the instance and schedule, see simulate).
-SETTINGS: dict[str, Any] = {
-    "trigger": None,
-    "ghost": False,
-    "dt": None,
-    "frame_rate": 20.0,
-    "time_limit": None,
-    "radius": None,
-    "seed": 0,
-    "stuck_time": None,
-    "noise": 0.0,
-    "catch_up": 0.25,
-    "iterations": 10,
-    "finish_routes": False,
-}
-#: The default simulation radius of point-robot scenarios, as a fraction of the diagonal.
-RADIUS_FRACTION = 0.005
+_T = TypeVar("_T")
 # A robot within this fraction of r of its carrot is on its path.
 _PATH_TOL = 0.05
 # Wall penetration deeper than this fraction of r counts.
@@ -79,121 +68,14 @@ _PENETRATION = 0.10
 _STUCK_PROGRESS = 0.1
 
 
-class SimulationError(SwarmsimError, ValueError):
-    """The simulation cannot run as asked (bad setting, radius that does not fit...)."""
-
-
-def default_radius(instance: Instance) -> float:
-    """The simulation radius of a point-robot instance: 0.5% of the domain's diagonal."""
-    return RADIUS_FRACTION * instance.domain.diagonal
-
-
-def _check_number(name: str, value: Any, *, positive: bool = True, integer: bool = False) -> Any:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SimulationError(f"simulation setting {name!r} must be a number, got {value!r}")
-    if integer and int(value) != value:
-        raise SimulationError(f"simulation setting {name!r} must be an integer, got {value!r}")
-    x = float(value)
-    if not math.isfinite(x) or (x <= 0 if positive else x < 0):
-        sign = "> 0" if positive else ">= 0"
-        raise SimulationError(f"simulation setting {name!r} must be a finite number {sign}")
-    return int(x) if integer else x
-
-
-def resolve_settings(*layers: Mapping[str, Any] | None) -> dict[str, Any]:
-    """Merge setting tables (later ones win, ``None`` values skipped) and validate them.
-
-    Raises
-    ------
-    SimulationError
-        An unknown setting (with the nearest valid name suggested) or a bad value.
-    """
-    out = dict(SETTINGS)
-    for layer in layers:
-        for key, value in (layer or {}).items():
-            if key not in SETTINGS:
-                close = difflib.get_close_matches(key, list(SETTINGS), n=1)
-                hint = f"; did you mean {close[0]!r}?" if close else ""
-                raise SimulationError(
-                    f"unknown simulation setting {key!r}{hint} (valid: {', '.join(SETTINGS)})"
-                )
-            if value is not None:
-                out[key] = value
-    if out["trigger"] is not None and out["trigger"] not in TRIGGER_CODES:
-        raise SimulationError(
-            f"simulation setting 'trigger' must be 'contact' or 'sight', got {out['trigger']!r}"
-        )
-    if not isinstance(out["finish_routes"], bool):
-        got = out["finish_routes"]
-        raise SimulationError(
-            f"simulation setting 'finish_routes' must be true or false, got {got!r}"
-        )
-    if not isinstance(out["ghost"], bool):
-        raise SimulationError(
-            f"simulation setting 'ghost' must be true or false, got {out['ghost']!r}"
-        )
-    for name in ("dt", "frame_rate", "time_limit", "radius", "stuck_time"):
-        if out[name] is not None:
-            out[name] = _check_number(name, out[name])
-    out["noise"] = _check_number("noise", out["noise"], positive=False)
-    out["catch_up"] = _check_number("catch_up", out["catch_up"], positive=False)
-    out["iterations"] = _check_number("iterations", out["iterations"], integer=True)
-    out["seed"] = _check_number("seed", out["seed"], positive=False, integer=True)
-    return out
-
-
-def largest_radius(domain: Any, pos: NDArray[np.float64]) -> float:
-    """The largest disc radius at which robots at ``pos`` neither overlap nor touch a wall."""
-    clearance = float(shapely.distance(domain.polygon.boundary, shapely.points(pos)).min())
-    if len(pos) > 1:
-        d, _ = cKDTree(pos).query(pos, k=2)
-        clearance = min(clearance, float(d[:, 1].min()) / 2)
-    return clearance
-
-
-def _check_fit(domain: Any, pos: NDArray[np.float64], radius: float, what: str) -> None:
-    """Discs of ``radius`` at ``pos`` must not overlap each other or the walls."""
-    slack = 1e-9
-    clearance = shapely.distance(domain.polygon.boundary, shapely.points(pos))
-    close = np.flatnonzero(clearance < radius * (1 - slack))
-    if len(close):
-        i = int(close[0])
-        raise SimulationError(
-            f"{what}: robot {i} at {pos[i].tolist()} is {clearance[i]:.6g} from a wall, closer "
-            f"than the simulation radius {radius:g} (largest radius that fits: "
-            f"{largest_radius(domain, pos):.6g})"
-        )
-    pairs = cKDTree(pos).query_pairs(2 * radius * (1 - slack), output_type="ndarray")
-    if len(pairs):
-        i, j = sorted(pairs.tolist())[0]
-        raise SimulationError(
-            f"{what}: robots {i} and {j} overlap as discs of radius {radius:g} (largest radius "
-            f"that fits: {largest_radius(domain, pos):.6g})"
-        )
-
-
 def _prepare(
-    instance: Instance, schedule: Schedule, cfg: dict[str, Any]
+    instance: Instance, schedule: Schedule, asked: SimulationSettings
 ) -> tuple[Instance, Schedule, float, bool]:
     """The instance and schedule to execute, the simulation radius, and whether we replanned."""
-    asked = cfg["radius"]
+    rad = simulation_radius(instance, asked.radius, schedule.radius)
+    r_sim = rad.value
     if instance.radius == 0:
-        r_sim = float(asked) if asked is not None else (schedule.radius or default_radius(instance))
-        if asked is not None:
-            source = "[simulation] radius"
-        elif schedule.radius > 0:
-            source = "the plan's radius"
-        else:
-            source = f"{RADIUS_FRACTION:.1%} of the domain's diagonal"
-        what = f"simulation radius {r_sim:g} ({source}; the scenario's robots are points)"
-        try:
-            inst = instance.replace(radius=r_sim)
-        except InvalidInstanceError as exc:
-            hint = largest_radius(instance.domain, instance.positions)
-            raise SimulationError(
-                f"{what}: {exc}; the largest radius these robots allow is {hint:.6g} "
-                "(set [simulation] radius)"
-            ) from None
+        inst = as_discs(instance, rad)
         if schedule.radius == 0:
             from swarmsim.planners import plan
 
@@ -203,7 +85,8 @@ def _prepare(
                 sched = plan(inst, method=schedule.planner, metric=schedule.metric, **opts)
             except SwarmsimError as exc:
                 raise SimulationError(
-                    f"{what}: cannot re-plan the schedule for that radius: {exc}"
+                    f"simulation radius {r_sim:g} ({rad.source}; the scenario's robots are "
+                    f"points): cannot re-plan the schedule for that radius: {exc}"
                 ) from None
             return inst, sched, r_sim, True
         if schedule.radius != r_sim:
@@ -212,12 +95,11 @@ def _prepare(
                 f"radius is {r_sim:g}; plan with the simulation radius"
             )
         return inst, schedule, r_sim, False
-    r_sim = float(asked) if asked is not None else instance.radius
     if r_sim != instance.radius:
         log.warning(
             "simulating discs of radius %g along a plan made for radius %g", r_sim, instance.radius
         )
-        _check_fit(instance.domain, instance.positions, r_sim, f"simulation radius {r_sim:g}")
+        check_fit(instance.domain, instance.positions, r_sim, f"simulation radius {r_sim:g}")
     return instance, schedule, r_sim, False
 
 
@@ -243,7 +125,7 @@ def simulate(instance: Instance, schedule: Schedule, **settings: Any) -> Recordi
 def prepare(
     instance: Instance,
     schedule: Schedule,
-    settings: Mapping[str, Any] | None = None,
+    settings: Mapping[str, Any] | SimulationSettings | None = None,
     **overrides: Any,
 ) -> Simulation:
     """Check the settings, build the world and the controller; :func:`simulate` runs it.
@@ -253,47 +135,15 @@ def prepare(
     instance : Instance
     schedule : Schedule
         A schedule for ``instance`` (checked with :func:`swarmsim.verify`).
-    settings : Mapping, optional
-        A ``[simulation]`` table; keyword arguments override it.  The settings (all
-        optional; an unknown name is an error that suggests the nearest one):
-    trigger : {"contact", "sight"}
-        Default: ``"contact"`` for geodesic plans, ``"sight"`` for visibility plans.
-    ghost : bool, optional
-        Awake robots pass through each other (and through sleeping ones; touching still
-        triggers); walls still collide.  Default False.
-    dt : float, optional
-        Physics step.  Default: a robot moves a quarter of its radius per step.
-    frame_rate : float, optional
-        Recorded frames per time unit (independent of ``dt``).  Default 20.
-    time_limit : float, optional
-        Default: 3 x the planned makespan (Steiner robots included) plus a margin.
-    radius : float, optional
-        Simulated disc radius.  For point-robot instances (radius 0) the default is 0.5% of
-        the domain's bounding-box diagonal, and the schedule must be planned for that
-        radius: a schedule planned for points is re-planned (same planner, metric and
-        options) so that plan and execution describe the same robots.  For disc instances
-        the default is the instance's radius; another value simulates discs of that radius
-        along the plan made for the instance's (a mismatch, for robustness experiments).
-    seed : int, optional
-        Seeds the velocity noise (the only randomness).  Default 0.
-    stuck_time : float, optional
-        A robot with less than 0.1 r of progress along its route for this long is stuck.
-        Default: ``max(50 dt, 0.02 diagonal / speed)``.
-    noise : float, optional
-        Standard deviation of a random velocity added to every command, as a fraction of
-        the speed.  Default 0.
-    catch_up : float, optional
-        Extra speed (fraction of the speed) with which a robot woken inside a step makes up
-        for the rest of that step.  Default 0.25; 0 turns it off.
-    iterations : int, optional
-        pymunk solver iterations.  Default 10.
-    finish_routes : bool, optional
-        Run on after everyone is awake until every route is finished (robots walk back
-        home).  Default False: the run ends at the last wake.
+    settings : SimulationSettings or Mapping, optional
+        The settings, or a ``[simulation]`` table; keyword arguments override it.
+        :class:`~swarmsim.simulation.settings.SimulationSettings` documents every
+        setting (an unknown name is an error that suggests the nearest one).
 
     Returns
     -------
     Simulation
+        Its :attr:`~Simulation.settings` are the :class:`RunSettings` of the run.
 
     Raises
     ------
@@ -302,21 +152,19 @@ def prepare(
     ScheduleError
         The schedule does not belong to the instance.
     """
-    cfg = resolve_settings(settings, overrides)
-    inst, sched, r_sim, replanned = _prepare(instance, schedule, cfg)
+    asked = SimulationSettings.from_layers(settings, overrides)
+    inst, sched, r_sim, replanned = _prepare(instance, schedule, asked)
     verify(sched, inst)
     v = inst.speed
     diag = inst.domain.diagonal
-    kind = cfg["trigger"] or ("sight" if sched.metric == "visibility" else "contact")
-    step = float(cfg["dt"]) if cfg["dt"] is not None else r_sim / (4.0 * v)
+    kind = asked.trigger or ("sight" if sched.metric == "visibility" else "contact")
+    step = asked.dt if asked.dt is not None else r_sim / (4.0 * v)
     stuck_t = (
-        float(cfg["stuck_time"])
-        if cfg["stuck_time"] is not None
-        else max(50.0 * step, 0.02 * diag / v)
+        asked.stuck_time if asked.stuck_time is not None else max(50.0 * step, 0.02 * diag / v)
     )
     limit = (
-        float(cfg["time_limit"])
-        if cfg["time_limit"] is not None
+        asked.time_limit
+        if asked.time_limit is not None
         else 3.0 * sched.makespan_all + stuck_t + 0.1 * diag / v
     )
     if kind == "contact" and sched.metric == "visibility":
@@ -324,35 +172,55 @@ def prepare(
             "trigger 'contact' with a visibility plan: its wake legs end in sight of the "
             "target, not in contact"
         )
-    final = {
-        **cfg,
-        "trigger": kind,
-        "dt": step,
-        "time_limit": limit,
-        "stuck_time": stuck_t,
-        "radius": r_sim,
-        "scenario_radius": instance.radius,
-        "planned_radius": sched.radius,
-        "replanned": replanned,
-        "path_tolerance": _PATH_TOL * r_sim,
-    }
-    return Simulation(inst, sched, final)
+    run = RunSettings(
+        **{
+            **asked.to_dict(),
+            "trigger": kind,
+            "dt": step,
+            "time_limit": limit,
+            "stuck_time": stuck_t,
+            "radius": r_sim,
+            "scenario_radius": instance.radius,
+            "planned_radius": sched.radius,
+            "replanned": replanned,
+            "path_tolerance": _PATH_TOL * r_sim,
+        }
+    )
+    return Simulation(inst, sched, run)
+
+
+def _resolved(value: _T | None, name: str) -> _T:
+    if value is None:
+        raise SimulationError(f"simulation setting {name!r} is not resolved (use prepare)")
+    return value
 
 
 class Simulation:
     """One execution, built by :func:`prepare`: the world, the controller, the wake state.
 
     Also the controller's :class:`~swarmsim.simulation.controller.Host`.  :meth:`execute`
-    runs the loop once and returns the Recording; :attr:`world` stays available (the
+    runs the loop once and returns the Recording; :meth:`run_until` advances it in pieces
+    (an executive can look at the state between them); :attr:`world` stays available (the
     benchmark times raw ``space.step`` calls on it).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance simulated (discs).
+    sched : Schedule
+        The schedule executed, verified against ``inst``.
+    settings : RunSettings
+        Every value resolved (:func:`prepare` does it).
     """
 
-    def __init__(self, inst: Instance, sched: Schedule, cfg: dict[str, Any]) -> None:
+    def __init__(self, inst: Instance, sched: Schedule, settings: RunSettings) -> None:
         self.inst = inst
         self.sched = sched
-        self.cfg = cfg
-        self.r = float(cfg["radius"])
-        self.dt = float(cfg["dt"])
+        self.settings = settings
+        self.r = float(_resolved(settings.radius, "radius"))
+        self.dt = float(_resolved(settings.dt, "dt"))
+        self.time_limit = float(_resolved(settings.time_limit, "time_limit"))
+        self.stuck_time = float(_resolved(settings.stuck_time, "stuck_time"))
         self.v = inst.speed
         m = sched.n_robots
         self.m = m
@@ -365,13 +233,13 @@ class Simulation:
             robots,
             self.r,
             awake0,
-            ghost=bool(cfg["ghost"]),
+            ghost=settings.ghost,
             dt=self.dt,
-            iterations=int(cfg["iterations"]),
+            iterations=settings.iterations,
         )
         tol = 1e-9 * inst.domain.diagonal
         self.routes = Routes(sched, tol=max(tol, 1e-6 * self.r))
-        kind = str(cfg["trigger"])
+        kind = _resolved(settings.trigger, "trigger")
         self.trigger = Trigger(kind, inst.domain, robots, self.r, self.world)
         events = event_points(kind, self.routes, sched, inst.domain, self.r)
         self.ctrl = Controller(
@@ -379,24 +247,27 @@ class Simulation:
             events,
             speed=self.v,
             dt=self.dt,
-            tol=float(cfg["path_tolerance"]),
-            catch_up=float(cfg["catch_up"]),
+            tol=float(_resolved(settings.path_tolerance, "path_tolerance")),
+            catch_up=settings.catch_up,
             host=self,
         )
         self.awake = awake0.copy()
         self.n_awake = int(awake0.sum())
         self.last_wake = 0.0  # the latest wake time so far
         self.wake_time = np.where(awake0, 0.0, np.inf)
-        self.woken_by = np.full(m, -1, dtype=np.int64)
+        self.woken_by = np.full(m, NOBODY, dtype=np.int64)
         self.how = np.zeros(m, dtype=np.int8)
-        self.planned_by = np.array([-1 if b is None else b for b in sched.woken_by], dtype=np.int64)
+        self.planned_by = np.asarray(sched.woken_by, dtype=np.int64)
         #: The clock that times the loop (the benchmark uses CPU time).
         self.clock = _time.perf_counter
         self.fresh: dict[int, float] = {}
         self._queue: deque[tuple[int, float]] = deque()
         self._draining = False
         self.events = events
-        self.rng = np.random.default_rng(int(cfg["seed"]))
+        self.rng = np.random.default_rng(settings.seed)
+        self._noise = settings.noise * self.v
+        self._contact = self.trigger.code == CONTACT
+        self._started = False
 
     def _warn_overlaps(self, robots: NDArray[np.float64]) -> None:
         pairs = cKDTree(robots).query_pairs(2 * self.r * (1 - 1e-9), output_type="ndarray")
@@ -481,7 +352,6 @@ class Simulation:
         return self.recording()
 
     def _start(self) -> None:
-        cfg = self.cfg
         world, ctrl, v, dt = self.world, self.ctrl, self.v, self.dt
         # The first motion of the initially awake robots is over [dt, 2 dt]; what their
         # routes do at no distance happens at once.
@@ -509,120 +379,122 @@ class Simulation:
         self._deepest = 0.0
         self._all_stuck = False
         self.reason: str | None = None
-        self._check_every = max(1, round(float(cfg["stuck_time"]) / dt / 10))
+        self._check_every = max(1, round(self.stuck_time / dt / 10))
         self._fresh_state = True  # (pos, vel) are those after the latest step
         self._started = True
 
     def run_until(self, t_stop: float) -> bool:
         """Advance the physics until time ``t_stop`` or the end of the run.
 
+        Each step follows the order of the module docstring: observe (frames, walls),
+        decide whether the run is over, command the robots, step the physics and wake.
+
         Returns whether the run has ended (everyone awake, time limit, nothing moving...).
         """
-        if not getattr(self, "_started", False):
+        if not self._started:
             self._start()
         if self.reason is not None:
             return True
-        cfg = self.cfg
-        world, ctrl = self.world, self.ctrl
-        dt, v, r = self.dt, self.v, self.r
-        limit = float(cfg["time_limit"])
-        stuck_time = float(cfg["stuck_time"])
-        fps = float(cfg["frame_rate"])
-        noise = float(cfg["noise"]) * v
-        contact = self.trigger.code == CONTACT
-        finish = bool(cfg["finish_routes"])
-        check_every = self._check_every
-        eps = _STUCK_PROGRESS * r
-        frames_t, frames = self._frames_t, self._frames
-        n = self.steps
-        pos, vel, prev = self._pos, self._vel, self._prev
-        next_frame = len(frames_t) / fps
-        clock = self.clock
-        wall0 = clock()
+        wall0 = self.clock()
         while True:
-            t = n * dt
-            if n and not self._fresh_state:
-                pos, vel = world.state()
-                # Frames strictly after the previous step's time, up to this one.
-                if next_frame <= t + 1e-9 * dt:
-                    k = len(frames_t)
-                    while k / fps <= t + 1e-9 * dt:
-                        w = (k / fps - (t - dt)) / dt
-                        frames.append(prev + (pos - prev) * min(max(w, 0.0), 1.0))
-                        frames_t.append(k / fps)
-                        k += 1
-                    next_frame = k / fps
-                if world.wall_pairs:
-                    depth = world.wall_depths(pos)
-                    if len(depth):
-                        d = float(depth.max())
-                        self._deepest = max(self._deepest, d)
-                        if d > _PENETRATION * r:
-                            self._penetrations += 1
-                prev = pos
-                self._fresh_state = True
-            reason = None
-            active = len(ctrl.ids)
-            if self.n_awake == self.m and t >= self.last_wake - 1e-12:
-                if not finish:
-                    reason = "everyone awake"
-                elif active == 0:
-                    reason = "every route finished"
-            if reason is None:
-                if t >= limit:
-                    reason = "time limit"
-                elif active == 0 and not self.fresh:
-                    reason = "no robot moving"
-                elif self._all_stuck:
-                    reason = "every moving robot stuck"
-            if reason is not None:
-                self.reason = reason
+            t = self.steps * self.dt
+            if self.steps and not self._fresh_state:
+                self._observe(t)
+            active = len(self.ctrl.ids)
+            self.reason = self._end_reason(t, active)
+            if self.reason is not None or t >= t_stop:
                 break
-            if t >= t_stop:
-                break
-            tau = t + dt
-            ahead = pos + vel * dt
-            if n:
-                ctrl.advance(ahead, world.robot_contacts(), world.awake, tau)
-            if ctrl.waiting or (not contact and not ctrl.on.all()):
-                self._physical_checks(ahead, tau)
-            if n % check_every == 0 and active:
-                stuck = ctrl.stuck(tau, stuck_time, eps)
-                self._all_stuck = bool(stuck.all())
-            ids, cmd = ctrl.command(ahead, tau)
-            if noise > 0 and len(ids):
-                cmd = cmd + self.rng.normal(0.0, noise, cmd.shape)
-            # Unit masses: the force that makes the velocity the command (zero for awake
-            # robots without one); kinematic (sleeping) bodies ignore forces.
-            world.drive(vel, ctrl.flat_ids, cmd)
-            t_phys = clock()
-            world.step()
-            self.physics_seconds += clock() - t_phys
-            n += 1
-            self._fresh_state = False
-            if world.contacts:
-                pairs = world.drain_contacts()
-                if contact:
-                    self._contacts(pairs, tau)
-            if self.fresh:
-                woken = sorted(self.fresh)
-                for j in woken:
-                    world.wake(j)
-                start = tau + dt
-                ctrl.activate(woken, [v * max(start - self.fresh[j], 0.0) for j in woken], tau)
-                self.fresh = {}
-        self.elapsed += clock() - wall0
-        self.steps = n
-        self._pos, self._vel, self._prev = pos, vel, prev
+            tau = t + self.dt
+            ahead = self._pos + self._vel * self.dt
+            self._command(ahead, tau, active)
+            self._physics(tau)
+        self.elapsed += self.clock() - wall0
         return self.reason is not None
+
+    def _observe(self, t: float) -> None:
+        """1. Read positions and velocities; record the frames due; measure wall contacts."""
+        world, dt = self.world, self.dt
+        fps = self.settings.frame_rate
+        pos, vel = world.state()
+        prev, frames_t = self._prev, self._frames_t
+        # Frames strictly after the previous step's time, up to this one.
+        k = len(frames_t)
+        while k / fps <= t + 1e-9 * dt:
+            w = (k / fps - (t - dt)) / dt
+            self._frames.append(prev + (pos - prev) * min(max(w, 0.0), 1.0))
+            frames_t.append(k / fps)
+            k += 1
+        if world.wall_pairs:
+            depth = world.wall_depths(pos)
+            if len(depth):
+                d = float(depth.max())
+                self._deepest = max(self._deepest, d)
+                if d > _PENETRATION * self.r:
+                    self._penetrations += 1
+        self._pos, self._vel, self._prev = pos, vel, pos
+        self._fresh_state = True
+
+    def _end_reason(self, t: float, active: int) -> str | None:
+        """2. Why the run ends at time ``t``, or None while it goes on."""
+        if self.n_awake == self.m and t >= self.last_wake - 1e-12:
+            if not self.settings.finish_routes:
+                return "everyone awake"
+            if active == 0:
+                return "every route finished"
+        if t >= self.time_limit:
+            return "time limit"
+        if active == 0 and not self.fresh:
+            return "no robot moving"
+        if self._all_stuck:
+            return "every moving robot stuck"
+        return None
+
+    def _command(self, ahead: NDArray[np.float64], tau: float, active: int) -> None:
+        """3. The controller at the predicted positions ``ahead`` (time ``tau``): progress,
+        barrier arrivals and robots off their path, the stuck check, the velocity commands."""
+        ctrl, world = self.ctrl, self.world
+        if self.steps:
+            ctrl.advance(ahead, world.robot_contacts(), world.awake, tau)
+        if ctrl.waiting or (not self._contact and not ctrl.on.all()):
+            self._physical_checks(ahead, tau)
+        if self.steps % self._check_every == 0 and active:
+            stuck = ctrl.stuck(tau, self.stuck_time, _STUCK_PROGRESS * self.r)
+            self._all_stuck = bool(stuck.all())
+        ids, cmd = ctrl.command(ahead, tau)
+        if self._noise > 0 and len(ids):
+            cmd = cmd + self.rng.normal(0.0, self._noise, cmd.shape)
+        # Unit masses: the force that makes the velocity the command (zero for awake
+        # robots without one); kinematic (sleeping) bodies ignore forces.
+        world.drive(self._vel, ctrl.flat_ids, cmd)
+
+    def _physics(self, tau: float) -> None:
+        """4.-6. One ``space.step``; touches wake (contact trigger); woken robots start."""
+        world, clock = self.world, self.clock
+        t_phys = clock()
+        world.step()
+        self.physics_seconds += clock() - t_phys
+        self.steps += 1
+        self._fresh_state = False
+        if world.contacts:
+            pairs = world.drain_contacts()
+            if self._contact:
+                self._contacts(pairs, tau)
+        if self.fresh:
+            woken = sorted(self.fresh)
+            for j in woken:
+                world.wake(j)
+            start = tau + self.dt
+            self.ctrl.activate(
+                woken, [self.v * max(start - self.fresh[j], 0.0) for j in woken], tau
+            )
+            self.fresh = {}
 
     def recording(self) -> Recording:
         """The Recording of the run so far (normally called once the run has ended)."""
-        if not getattr(self, "_started", False):
+        if not self._started:
             self._start()
         ctrl, n, dt = self.ctrl, self.steps, self.dt
         t = n * dt
-        stuck_time = float(self.cfg["stuck_time"])
         frames_t = list(self._frames_t)
         frames = list(self._frames)
         if frames_t[-1] < t - 1e-9 * dt:
@@ -630,7 +502,7 @@ class Simulation:
             frames_t.append(t)
         stuck_mask = np.zeros(self.m, dtype=bool)
         if ctrl.n_active:
-            stuck_now = (t + dt - ctrl.anchor_t) > stuck_time
+            stuck_now = (t + dt - ctrl.anchor_t) > self.stuck_time
             stuck_mask[ctrl.ids[stuck_now]] = True
         reason = self.reason or "stopped"
         log.info(
@@ -645,15 +517,15 @@ class Simulation:
 
         from swarmsim import __version__
 
-        stats = {
-            "steps": n,
-            "end_time": t,
-            "end_reason": reason,
-            "wall_penetrations": self._penetrations,
-            "max_wall_penetration": self._deepest / self.r,
-            "skipped_legs": ctrl.skipped.tolist(),
-            "versions": {"swarmsim": __version__, "pymunk": pymunk.version},
-        }
+        stats = RunStats(
+            steps=n,
+            end_time=t,
+            end_reason=reason,
+            wall_penetrations=self._penetrations,
+            max_wall_penetration=self._deepest / self.r,
+            skipped_legs=tuple(ctrl.skipped.tolist()),
+            versions={"swarmsim": __version__, "pymunk": pymunk.version},
+        )
         return Recording(
             times=np.array(frames_t),
             positions=np.stack(frames),
@@ -663,7 +535,7 @@ class Simulation:
             stuck=stuck_mask,
             schedule=self.sched,
             domain=self.inst.domain,
-            settings=self.cfg,
+            settings=self.settings,
             stats=stats,
         )
 

@@ -29,13 +29,15 @@ from shapely.geometry import LineString, Point
 from swarmsim.geometry.domain import Domain
 from swarmsim.schedule import Schedule
 from swarmsim.simulation.controller import Routes
+from swarmsim.simulation.settings import TRIGGERS
 from swarmsim.simulation.world import World
 
 __all__ = ["CONTACT", "NONE", "SIGHT", "TRIGGER_CODES", "Trigger", "event_points"]
 
 log = logging.getLogger(__name__)
 
-NONE, CONTACT, SIGHT = 0, 1, 2
+# The codes of Recording.trigger; the names live in settings.TRIGGERS.
+NONE, CONTACT, SIGHT = (TRIGGERS.index(name) for name in ("none", "contact", "sight"))
 TRIGGER_CODES = {"contact": CONTACT, "sight": SIGHT}
 # Touching, within this fraction of r.
 _CONTACT_SLACK = 1e-3
