@@ -111,16 +111,14 @@ class SightMetric:
         self.domain = domain
         self.radius = float(radius)
         self.free_space = domain.free_space(self.radius)
-        self.oracle = VisibilityOracle(domain, self.radius, points)
+        self.oracle = VisibilityOracle(self.free_space, points, domain_space=domain.free_space(0.0))
         self.points = np.asarray(self.oracle.points)
 
     def matrix(self) -> NDArray[np.float64]:
         return np.asarray(self.oracle.distances)
 
     def pairs(self, i: ArrayLike, j: ArrayLike) -> NDArray[np.float64]:
-        ii = np.asarray(i, dtype=np.int64).ravel()
-        jj = np.asarray(j, dtype=np.int64).ravel()
-        return np.asarray(self.oracle.distances)[ii, jj]
+        return self.oracle.pair_distances(i, j)
 
     def leg(self, i: int, j: int) -> NDArray[np.float64]:
         return np.asarray(self.oracle.path(i, j))

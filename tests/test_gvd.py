@@ -51,6 +51,11 @@ COMB = Domain(
 # -- helpers ---------------------------------------------------------------------------------
 
 
+def _oracle(domain: Domain, radius: float, pts) -> VisibilityOracle:
+    """Paths in the domain eroded by ``radius``, sight blocked by the domain's walls."""
+    return VisibilityOracle(domain.free_space(radius), pts, domain_space=domain.free_space(0.0))
+
+
 def _grid(bounds: tuple[float, float, float, float], n: int) -> tuple[np.ndarray, float]:
     """An n x n grid of points over a bounding box (slightly inset), and its step."""
     x0, y0, x1, y1 = bounds
@@ -224,7 +229,7 @@ def test_gvd_asymmetric_hand_example() -> None:
     # From b to a's window (2,2)-(0,16/7): the foot (0.6, 2.2) is inside it.
     assert gvd(L_ROOM, 0.0, b, a) == pytest.approx(2 * math.sqrt(2), rel=1e-12)
     np.testing.assert_allclose(gvd_path(L_ROOM, 0.0, b, a), [b, (0.6, 2.2)], atol=1e-12)
-    vo = VisibilityOracle(L_ROOM, 0.0, [a, b])
+    vo = _oracle(L_ROOM, 0.0, [a, b])
     np.testing.assert_allclose(vo.distances, [[0, math.sqrt(370) / 3], [2 * math.sqrt(2), 0]])
     np.testing.assert_allclose(vo.wake_point(1, 0), (0.6, 2.2), atol=1e-12)
     # With discs of radius 0.3 the wake point must keep 0.3 from the floor: (2 + 1.7/3, 0.3).
@@ -248,7 +253,7 @@ def test_gvd_zero_when_visible_and_around_a_hole() -> None:
 @fast(20)
 def test_gvd_is_zero_exactly_when_in_sight(domain: Domain, seed: int) -> None:
     pts = _generic_points(domain, np.random.default_rng(seed), 8)
-    D = VisibilityOracle(domain, 0.0, pts).distances
+    D = _oracle(domain, 0.0, pts).distances
     for j in range(len(pts)):
         np.testing.assert_array_equal(D[:, j] == 0, _sees(domain.polygon, pts[j], pts))
 
@@ -341,7 +346,7 @@ def _check_gvd(domain: Domain, radius: float, pts: np.ndarray, n_grid: int = 70)
     the sleeper and is as long as the distance.
     """
     F = domain.free_space(radius)
-    vo = VisibilityOracle(domain, radius, pts)
+    vo = _oracle(domain, radius, pts)
     D = vo.distances
     n = len(pts)
     assert np.all(np.diag(D) == 0)
@@ -429,7 +434,7 @@ def test_gvd_invariant_under_translation_and_quarter_turn(
     scene: tuple[Domain, np.ndarray], dx: int, dy: int
 ) -> None:
     domain, pts = scene
-    D = VisibilityOracle(domain, 0.0, pts).distances
+    D = _oracle(domain, 0.0, pts).distances
     shift = np.array([dx / 4, dy / 2])  # exact on these (half-)integer domains
 
     def move(q: np.ndarray) -> np.ndarray:
@@ -440,7 +445,7 @@ def test_gvd_invariant_under_translation_and_quarter_turn(
         return np.stack([-q[:, 1], q[:, 0]], axis=1)
 
     for f in (move, turn):
-        D2 = VisibilityOracle(_transform(domain, f), 0.0, f(pts)).distances
+        D2 = _oracle(_transform(domain, f), 0.0, f(pts)).distances
         np.testing.assert_allclose(D2, D, rtol=1e-12, atol=1e-12)
 
 
@@ -455,14 +460,14 @@ def test_gvd_invariant_with_radius(domain: Domain, seed: int) -> None:
     pts = cand[shapely.contains_xy(inner, cand[:, 0], cand[:, 1])][:5]
     if len(pts) < 2:
         return
-    D = VisibilityOracle(domain, r, pts).distances
+    D = _oracle(domain, r, pts).distances
     c = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
 
     def turn(q: np.ndarray) -> np.ndarray:
         q = np.asarray(q) - c
         return np.stack([-q[:, 1], q[:, 0]], axis=1)
 
-    D2 = VisibilityOracle(_transform(domain, turn), r, turn(pts)).distances
+    D2 = _oracle(_transform(domain, turn), r, turn(pts)).distances
     np.testing.assert_allclose(D2, D, rtol=1e-7, atol=1e-9)
 
 
@@ -495,7 +500,21 @@ def test_gvd_timing_200_robots_20_holes() -> None:
     dom = Domain([(0, 0), (100, 0), (100, 100), (0, 100)], holes)
     pts = _generic_points(dom, rng, 200)
     t0 = time.perf_counter()
-    D = VisibilityOracle(dom, 0.0, pts).distances
+    D = _oracle(dom, 0.0, pts).distances
     elapsed = time.perf_counter() - t0
     assert np.isfinite(D).all() and (D >= 0).all()
     assert elapsed < 10.0
+
+
+def test_pair_distances_are_the_matrix_entries_and_discs_need_the_domain() -> None:
+    pts = np.array([(1, 1), (10, 10), (19, 19), (1, 19), (10, 1), (18, 8)], dtype=float)
+    full = _oracle(SQUARE_HOLES, 0.3, pts).distances
+    i = np.array([0, 5, 3, 1, 2, 2])
+    j = np.array([2, 0, 3, 4, 1, 5])
+    # A fresh oracle computes only the columns asked for, and gets the same numbers.
+    np.testing.assert_array_equal(_oracle(SQUARE_HOLES, 0.3, pts).pair_distances(i, j), full[i, j])
+    with pytest.raises(ValueError, match="domain_space"):
+        VisibilityOracle(SQUARE_HOLES.free_space(0.3), pts)
+    # At radius 0 the free space is the domain: no domain_space needed.
+    at_zero = VisibilityOracle(SQUARE_HOLES.free_space(0.0), pts).distances
+    np.testing.assert_array_equal(at_zero, _oracle(SQUARE_HOLES, 0.0, pts).distances)

@@ -711,14 +711,24 @@ class _Column:
 class VisibilityOracle:
     """Geodesic visibility distances (GVD) and paths among a fixed set of points.
 
+    Takes the arguments of :class:`~swarmsim.geometry.geodesic.GeodesicOracle` (the free
+    space the paths run in, the points), and the domain whose walls block sight.
+
     Parameters
     ----------
-    domain : Domain
-        The domain ``P``; sight is blocked by its walls only.
-    radius : float
-        Robot radius ``r >= 0``; paths run in ``F = domain.free_space(radius)``.
+    free_space : FreeSpace
+        ``F``, where the paths run (``domain.free_space(r)`` for robots of radius ``r``).
     points : array_like of shape (N, 2)
         Points of ``F`` (robot centres). Kernels trust this: validate first.
+    domain_space : FreeSpace, optional
+        The domain ``P`` as a free space of radius 0 (``domain.free_space(0.0)``); sight is
+        blocked by its walls only.  Default: ``free_space``, which is ``P`` when the radius
+        is 0; required when it is not.
+
+    Raises
+    ------
+    ValueError
+        ``free_space`` has a radius > 0 and no ``domain_space`` is given.
 
     Attributes
     ----------
@@ -727,6 +737,8 @@ class VisibilityOracle:
         ``F``.
     domain_space : FreeSpace
         ``P`` as a free space of radius 0 (for sight).
+    radius : float
+        ``free_space.radius``.
     geodesic : GeodesicOracle
         Geodesic distances in ``F`` among the points and to the reflex vertices of ``F``.
 
@@ -746,16 +758,21 @@ class VisibilityOracle:
     --------
     >>> from swarmsim import Domain
     >>> L = Domain([(0, 0), (10, 0), (10, 2), (2, 2), (2, 10), (0, 10)])
-    >>> vo = VisibilityOracle(L, 0.0, [(9, 1), (1, 5)])
+    >>> vo = VisibilityOracle(L.free_space(0.0), [(9, 1), (1, 5)])
     >>> round(float(vo.distances[1, 0]) ** 2, 9)  # 2 sqrt(2): to the window of (9, 1)
     8.0
     """
 
-    def __init__(self, domain: Domain, radius: float, points: ArrayLike) -> None:
-        self.domain = domain
-        self.radius = float(radius)
-        self.free_space = domain.free_space(self.radius)
-        self.domain_space = domain.free_space(0.0)
+    def __init__(
+        self, free_space: FreeSpace, points: ArrayLike, *, domain_space: FreeSpace | None = None
+    ) -> None:
+        if domain_space is None:
+            if free_space.radius != 0:
+                raise ValueError("a free space of radius > 0 needs the domain_space for sight")
+            domain_space = free_space
+        self.radius = free_space.radius
+        self.free_space = free_space
+        self.domain_space = domain_space
         pts = np.array(points, dtype=np.float64).reshape(-1, 2)
         pts.setflags(write=False)
         self.points = pts
@@ -783,6 +800,22 @@ class VisibilityOracle:
         """GVD from every point to point ``j``, shape (N,)."""
         self._ensure([j])
         return self._columns[j].dist.copy()
+
+    def pair_distances(self, i: ArrayLike, j: ArrayLike) -> FloatArray:
+        """GVD for selected pairs only (waker ``i``, sleeper ``j``), shape (P,).
+
+        Computes the columns of the sleepers in ``j`` only; the counterpart of
+        :meth:`swarmsim.geometry.geodesic.GeodesicOracle.pair_distances`.
+        """
+        ii = np.asarray(i, dtype=np.int64).ravel()
+        jj = np.asarray(j, dtype=np.int64).ravel()
+        cols = np.unique(jj).tolist()
+        self._ensure(cols)
+        out = np.empty(len(ii))
+        for c in cols:
+            sel = jj == c
+            out[sel] = self._columns[c].dist[ii[sel]]
+        return out
 
     def wake_point(self, i: int, j: int) -> FloatArray:
         """Where point ``i`` first sees point ``j`` along its shortest path, shape (2,).
@@ -959,7 +992,11 @@ def gvd(domain: Domain, radius: float, a: ArrayLike, b: ArrayLike) -> float:
     float
         0 when ``a`` sees ``b`` in the domain, ``inf`` when no reachable point sees it.
     """
-    vo = VisibilityOracle(domain, radius, np.array([a, b], dtype=np.float64))
+    vo = VisibilityOracle(
+        domain.free_space(radius),
+        np.array([a, b], dtype=np.float64),
+        domain_space=domain.free_space(0.0),
+    )
     return float(vo.column(1)[0])
 
 
@@ -976,5 +1013,9 @@ def gvd_path(domain: Domain, radius: float, a: ArrayLike, b: ArrayLike) -> Float
     ValueError
         If no point reachable from ``a`` sees ``b``.
     """
-    vo = VisibilityOracle(domain, radius, np.array([a, b], dtype=np.float64))
+    vo = VisibilityOracle(
+        domain.free_space(radius),
+        np.array([a, b], dtype=np.float64),
+        domain_space=domain.free_space(0.0),
+    )
     return vo.path(0, 1)
