@@ -39,6 +39,7 @@ same bytes later.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 from collections.abc import Mapping, Sequence
@@ -94,6 +95,14 @@ class PlannerChoice:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "options", MappingProxyType(dict(self.options)))
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Read-only mappings do not pickle (a sweep ships values between processes).
+        values = (getattr(self, f.name) for f in dataclasses.fields(self))
+        return (
+            type(self),
+            tuple(dict(v) if isinstance(v, MappingProxyType) else v for v in values),
+        )
 
 
 @dataclass(frozen=True, eq=False)

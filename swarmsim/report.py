@@ -259,6 +259,14 @@ class Report:
     def __post_init__(self) -> None:
         object.__setattr__(self, "versions", MappingProxyType(dict(self.versions)))
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Read-only mappings do not pickle (a sweep ships values between processes).
+        values = (getattr(self, f.name) for f in dataclasses.fields(self))
+        return (
+            type(self),
+            tuple(dict(v) if isinstance(v, MappingProxyType) else v for v in values),
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """The Report JSON as a dict of plain values (JSON-able: no inf, no NaN)."""
         out: dict[str, Any] = {"format": FORMAT}

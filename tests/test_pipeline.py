@@ -284,3 +284,17 @@ def test_spanner_setup_is_the_one_cfa_plans_with() -> None:
     direct = cfa_spanner(sc.instance, "paper", "theta6")
     np.testing.assert_array_equal(direct.edges, built.edges)
     assert schedule_spanner(sc.instance, swarmsim.plan(sc.instance, "greedy")) is None
+
+
+def test_run_values_pickle_for_a_sweep() -> None:
+    # A study sweep ships reports and recordings between processes.
+    import pickle
+
+    result = run_scenario(_square(), ghost=True)
+    report = pickle.loads(pickle.dumps(result.report))
+    assert report == result.report and report.to_dict() == result.report.to_dict()
+    rec = pickle.loads(pickle.dumps(result.recording))
+    assert rec.stats == result.recording.stats and rec.settings == result.recording.settings
+    np.testing.assert_array_equal(rec.positions, result.recording.positions)
+    choice = pickle.loads(pickle.dumps(swarmsim.PlannerChoice("cfa", "geodesic", {"a": 1})))
+    assert choice == swarmsim.PlannerChoice("cfa", "geodesic", {"a": 1})

@@ -8,6 +8,7 @@ same stats.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -64,6 +65,14 @@ class RunStats:
         object.__setattr__(self, "skipped_legs", tuple(int(k) for k in self.skipped_legs))
         object.__setattr__(
             self, "versions", MappingProxyType({str(k): str(v) for k, v in self.versions.items()})
+        )
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Read-only mappings do not pickle (a sweep ships values between processes).
+        values = (getattr(self, f.name) for f in dataclasses.fields(self))
+        return (
+            type(self),
+            tuple(dict(v) if isinstance(v, MappingProxyType) else v for v in values),
         )
 
     def to_dict(self) -> dict[str, Any]:
