@@ -39,8 +39,7 @@ from swarmsim.report import Report, build_report
 from swarmsim.scenario import Scenario, load_scenario, save_scenario
 from swarmsim.schedule import NOBODY, Leg, Route, Schedule, verify
 from swarmsim.simulation import Recording, RunSettings, RunStats, SimulationSettings, simulate
-
-__version__ = "0.1.0"
+from swarmsim.version import __version__
 
 __all__ = [
     "NOBODY",

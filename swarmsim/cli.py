@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from swarmsim import __version__
 from swarmsim.errors import CliError, SwarmsimError
 from swarmsim.io import write_json
 from swarmsim.metrics import METRICS, distance_matrix
+from swarmsim.version import __version__
 
 __all__ = ["CliError", "build_parser", "main"]
 

@@ -242,18 +242,55 @@ def test_report_round_trips_through_json() -> None:
         Report.from_dict({k: v for k, v in data.items() if k != "delay"})
 
 
-def test_report_module_does_not_import_the_recording() -> None:
+def _import_graph() -> dict[str, set[str]]:
+    """Module -> the swarmsim modules it imports anywhere (lazy imports included)."""
+    root = ROOT / "swarmsim"
+    files = {}
+    for f in root.rglob("*.py"):
+        parts = f.relative_to(ROOT).with_suffix("").parts
+        files[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = f
+    graph: dict[str, set[str]] = {m: set() for m in files}
+    for m, f in files.items():
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                subs = [f"{node.module}.{a.name}" for a in node.names]
+                subs = [n for n in subs if n in files]
+                # "from package import submodule" depends on the submodule only.
+                names = subs if len(subs) == len(node.names) else [node.module, *subs]
+            else:
+                continue
+            graph[m] |= {n for n in names if n in files and n != m}
+    return graph
+
+
+def test_no_import_circle() -> None:
+    graph = _import_graph()
     # The circle report <-> recording is gone: report reads recordings through a
-    # protocol, and the trigger names live in simulation.settings for both.
-    tree = ast.parse((ROOT / "swarmsim" / "report.py").read_text())
-    imported = {
-        node.module if isinstance(node, ast.ImportFrom) else alias.name
-        for node in ast.walk(tree)
-        if isinstance(node, (ast.Import, ast.ImportFrom))
-        for alias in node.names
-    }
-    assert not any("recording" in (name or "") for name in imported)
-    assert "swarmsim.simulation.settings" in imported
+    # protocol; the trigger names live in simulation.settings for both.
+    assert "swarmsim.simulation.recording" not in graph["swarmsim.report"]
+    assert "swarmsim.simulation.settings" in graph["swarmsim.report"]
+
+    def reaches(start: str, goal: str) -> bool:
+        seen, todo = set(), [start]
+        while todo:
+            m = todo.pop()
+            if m == goal:
+                return True
+            if m not in seen:
+                seen.add(m)
+                todo.extend(graph[m])
+        return False
+
+    # render/__init__.py is imported back by the modules it re-exports (being untangled
+    # separately); every other module is on no cycle.
+    cyclic = sorted(
+        m
+        for m in graph
+        if not m.startswith("swarmsim.render") and any(reaches(n, m) for n in graph[m])
+    )
+    assert cyclic == []
 
 
 # -- the command line ----------------------------------------------------------------------

@@ -515,7 +515,7 @@ class Simulation:
         )
         import pymunk
 
-        from swarmsim import __version__
+        from swarmsim.version import __version__
 
         stats = RunStats(
             steps=n,
