@@ -295,7 +295,9 @@ def run_scenario(
     planner, metric, options
         See :func:`choose_planner`.
     settings : SimulationSettings or Mapping, optional
-        Simulation settings over the scenario's ``[simulation]`` table.
+        Simulation settings over the scenario's ``[simulation]`` table: a mapping changes
+        the settings it names, a SimulationSettings replaces every value it holds
+        (defaults included; None values skipped).
     **overrides
         Single simulation settings over both (``ghost=True``, ``seed=3``); None values
         are skipped.

@@ -163,8 +163,9 @@ class SimulationSettings:
         *layers : Mapping, SimulationSettings or None
             Tables of settings (a ``[simulation]`` table, ``-S`` options, keyword
             arguments).  ``None`` values (and ``None`` layers) are skipped, so that an
-            option left unset does not hide a table's value.  A settings object counts
-            with all its values (its ``None`` ones too are skipped).
+            option left unset does not hide a table's value.  A settings object is a
+            complete layer: all its values count, defaults included (its ``None`` ones are
+            skipped); give a mapping to change only some settings.
 
         Returns
         -------
