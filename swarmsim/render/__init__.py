@@ -14,7 +14,7 @@ and it imports them lazily: ``import swarmsim.render`` loads none of them; the f
   :func:`~swarmsim.render.plots.wake_times_png` plots planned against executed wake times.
 - :mod:`~swarmsim.render.options` checks sizes and the ``[render]`` table,
   :mod:`~swarmsim.render.outputs` checks output paths and writes files; both are plain
-  Python, re-exported here with :class:`RenderError` (:mod:`~swarmsim.render.errors`).
+  Python, re-exported here with :class:`RenderError` (defined in :mod:`swarmsim.errors`).
 
 Every file is written under a temporary name in the destination folder and renamed when
 complete, so that a failure never leaves half a file under the real name.
@@ -30,7 +30,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from swarmsim.render.errors import RenderError
+from swarmsim.errors import RenderError
 from swarmsim.render.options import options_from_table, parse_size
 from swarmsim.render.outputs import check_output
 

@@ -28,8 +28,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from PIL import Image, ImageDraw, ImageFont
 
+from swarmsim.errors import RenderError
 from swarmsim.geometry.domain import Domain
-from swarmsim.render.errors import RenderError
 from swarmsim.render.options import parse_size
 from swarmsim.simulation.recording import Recording
 

@@ -10,7 +10,7 @@ import difflib
 from collections.abc import Sequence
 from typing import Any
 
-from swarmsim.render.errors import RenderError
+from swarmsim.errors import RenderError
 
 __all__ = ["TABLE_KEYS", "options_from_table", "parse_size", "positive"]
 

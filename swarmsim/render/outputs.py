@@ -6,8 +6,8 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
+from swarmsim.errors import RenderError
 from swarmsim.io import OutputError, atomic_output
-from swarmsim.render.errors import RenderError
 
 __all__ = ["check_output", "write_bytes"]
 

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from swarmsim.errors import RenderError
 from swarmsim.geometry.domain import Domain
-from swarmsim.render.errors import RenderError
 from swarmsim.render.frames import COLOURS, Canvas, ramp
 from swarmsim.render.options import parse_size
 from swarmsim.render.outputs import check_output, write_bytes

@@ -38,8 +38,8 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import GifImagePlugin, Image
 
+from swarmsim.errors import RenderError
 from swarmsim.io import OutputError, atomic_output
-from swarmsim.render.errors import RenderError
 from swarmsim.render.frames import FrameRenderer, check_recording
 from swarmsim.render.options import parse_size, positive
 from swarmsim.render.outputs import check_output
