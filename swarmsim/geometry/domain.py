@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import LinearRing, MultiPolygon, Polygon
 
 from swarmsim.errors import InvalidDomainError
+from swarmsim.geometry.predicates import orient2d
 from swarmsim.geometry.rings import RingError, normalise_ring
 
 __all__ = ["Domain", "FreeSpace"]
@@ -146,10 +147,10 @@ class FreeSpace:
         wedge_end = vertices[end_vertex] - vertices
         u = vertices[nxt] - vertices
         w = wedge_end
-        cross = u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]
+        turn = orient2d(vertices, vertices[nxt], vertices[end_vertex])
         dot = np.einsum("ij,ij->i", u, w)
         # Reflex: the counter-clockwise sweep from u to w exceeds a half turn.
-        reflex = (cross < 0) | ((cross == 0) & (dot < 0))
+        reflex = (turn < 0) | ((turn == 0) & (dot < 0))
         prepared = geom if not geom.is_empty else Polygon()
         shapely.prepare(prepared)
         return cls(

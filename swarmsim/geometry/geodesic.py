@@ -26,7 +26,8 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path as _csgraph_shortest_path
 
 from swarmsim.geometry.domain import FreeSpace
-from swarmsim.geometry.visibility import _ERR, segments_visible
+from swarmsim.geometry.predicates import tangent_to_wedge
+from swarmsim.geometry.visibility import segments_visible
 
 __all__ = [
     "GeodesicOracle",
@@ -39,33 +40,31 @@ __all__ = [
 
 
 def tangent_at(
-    fs: FreeSpace, vertex: NDArray[np.int64], direction: NDArray[np.float64]
+    fs: FreeSpace, vertex: NDArray[np.int64], src: NDArray[np.float64], dst: NDArray[np.float64]
 ) -> NDArray[np.bool_]:
-    """False where the line through ``vertex`` along ``direction`` certainly cuts its wedge.
+    """Whether the line through ``vertex`` along ``dst - src`` is tangent to its free wedge.
 
     A shortest path bends at a reflex vertex only along lines that keep both boundary rays
-    of the vertex's free wedge on one closed side.  Uncertain signs count as tangent, so the
-    filter never removes a segment a shortest path may need.
+    of the vertex's free wedge on one closed side; a line that cuts the wedge cannot carry
+    a shortest path through the vertex.
 
     Parameters
     ----------
     vertex : ndarray of shape (M,), int
-    direction : ndarray of shape (M, 2), float64
+    src, dst : ndarray of shape (M, 2), float64
+        The line's direction is ``dst - src``, taken exactly; non-zero.
 
     Returns
     -------
     ndarray of shape (M,), bool
+
+    Notes
+    -----
+    Exact: :func:`~swarmsim.geometry.predicates.tangent_to_wedge`.
     """
-    v = fs.vertices[vertex]
-    u = fs.vertices[fs.nxt[vertex]] - v
-    w = fs.wedge_end[vertex]
-    dx, dy = direction[:, 0], direction[:, 1]
-    c1 = dx * u[:, 1] - dy * u[:, 0]
-    e1 = _ERR * (np.abs(dx * u[:, 1]) + np.abs(dy * u[:, 0]))
-    c2 = dx * w[:, 1] - dy * w[:, 0]
-    e2 = _ERR * (np.abs(dx * w[:, 1]) + np.abs(dy * w[:, 0]))
-    cuts = ((c1 > e1) & (c2 < -e2)) | ((c1 < -e1) & (c2 > e2))
-    return ~cuts
+    V = fs.vertices
+    first, last = V[fs.nxt[vertex]], V[fs.wedge_end_vertex[vertex]]
+    return tangent_to_wedge(V[vertex], first, last, src, dst)
 
 
 def min_plus(A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -149,8 +148,8 @@ def visibility_graph(fs: FreeSpace) -> VisibilityGraph:
     iu, ju = np.triu_indices(r, k=1)
     same = fs.component[nodes[iu]] == fs.component[nodes[ju]]
     iu, ju = iu[same], ju[same]
-    d = pts[ju] - pts[iu]
-    ok = tangent_at(fs, nodes[iu], d) & tangent_at(fs, nodes[ju], -d)
+    a, b = pts[iu], pts[ju]
+    ok = tangent_at(fs, nodes[iu], a, b) & tangent_at(fs, nodes[ju], b, a)
     iu, ju = iu[ok], ju[ok]
     vis = segments_visible(fs, pts[iu], pts[ju], nodes[iu], nodes[ju])
     iu, ju = iu[vis], ju[vis]
@@ -203,7 +202,7 @@ class GeodesicOracle:
         qi = np.repeat(np.arange(n), r)
         ri = np.tile(np.arange(r), n)
         d = pts[qi] - g.points[ri]
-        cand = tangent_at(fs, g.nodes[ri], d)
+        cand = tangent_at(fs, g.nodes[ri], g.points[ri], pts[qi])
         coincide = (d[:, 0] == 0) & (d[:, 1] == 0)
         qi, ri = qi[cand], ri[cand]
         vis = segments_visible(fs, pts[qi], g.points[ri], None, g.nodes[ri])
@@ -382,7 +381,7 @@ class GeodesicOracle:
             live &= gap - stop < bound
         rest = live.copy()
         if src_vertex is not None:
-            rest &= tangent_at(fs, sv, pj - src)
+            rest &= tangent_at(fs, sv, src, pj)
         rest = np.flatnonzero(rest)
         if len(rest):
             radial = pj[rest] + (src[rest] - pj[rest]) * (stop / gap[rest])[:, None]
@@ -413,7 +412,7 @@ class GeodesicOracle:
         if bound is not None:
             keep &= lens < bound[owner]
         if src_vertex is not None:
-            keep &= tangent_at(fs, sv[owner], pts - src[owner])
+            keep &= tangent_at(fs, sv[owner], src[owner], pts)
         keep[keep] = segments_visible(fs, src[owner[keep]], pts[keep], sv[owner[keep]], pv[keep])
         lens = np.where(keep, lens, np.inf)
         # The shortest visible candidate of each source: sort by (source, length).

@@ -43,7 +43,6 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
-from fractions import Fraction
 from functools import cached_property, cmp_to_key
 
 import numpy as np
@@ -53,7 +52,8 @@ from shapely.geometry import MultiPolygon, Polygon
 
 from swarmsim.geometry.domain import Domain, FreeSpace
 from swarmsim.geometry.geodesic import GeodesicOracle, min_plus
-from swarmsim.geometry.visibility import _ERR, segments_visible
+from swarmsim.geometry.predicates import cross_sign, in_wedge, tangent_to_wedge
+from swarmsim.geometry.visibility import segments_visible
 
 __all__ = ["VisibilityOracle", "gvd", "gvd_path", "visibility_polygon", "windows"]
 
@@ -84,42 +84,6 @@ BoolArray = NDArray[np.bool_]
 # -- exact predicates ----------------------------------------------------------------------
 
 
-def _cross_sign(p1: ArrayLike, q1: ArrayLike, p2: ArrayLike, q2: ArrayLike) -> NDArray[np.int8]:
-    """Exact sign of the cross product ``(q1 - p1) x (q2 - p2)``.
-
-    Parameters
-    ----------
-    p1, q1, p2, q2 : array_like of shape (..., 2), broadcastable
-        Points (float64).
-
-    Returns
-    -------
-    ndarray of the broadcast shape without the last axis, int8 in {-1, 0, 1}
-
-    Notes
-    -----
-    A floating-point filter with a forward error bound decides almost every sign; the rest
-    are recomputed in rational arithmetic from the input coordinates.
-    """
-    arrs = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (p1, q1, p2, q2)))
-    shape = arrs[0].shape[:-1]
-    P1, Q1, P2, Q2 = (x.reshape(-1, 2) for x in arrs)
-    ax, ay = Q1[:, 0] - P1[:, 0], Q1[:, 1] - P1[:, 1]
-    bx, by = Q2[:, 0] - P2[:, 0], Q2[:, 1] - P2[:, 1]
-    left, right = ax * by, ay * bx
-    c = left - right
-    err = _ERR * (np.abs(left) + np.abs(right))
-    out = np.sign(c).astype(np.int8)
-    # err == 0 means both products vanish, hence a zero factor, hence exactly equal
-    # coordinates: the sign 0 is exact then.
-    unsure = (np.abs(c) <= err) & (err > 0)
-    for k in np.flatnonzero(unsure).tolist():
-        p, q, r, s = (tuple(map(Fraction, a[k].tolist())) for a in (P1, Q1, P2, Q2))
-        v = (q[0] - p[0]) * (s[1] - r[1]) - (q[1] - p[1]) * (s[0] - r[0])
-        out[k] = (v > 0) - (v < 0)
-    return out.reshape(shape)
-
-
 def _in_closed_wedge(fs: FreeSpace, vertex: IntArray, src: ArrayLike, dst: ArrayLike) -> BoolArray:
     """Whether direction ``dst - src`` leaves each vertex into its closed free wedge (exact).
 
@@ -134,11 +98,8 @@ def _in_closed_wedge(fs: FreeSpace, vertex: IntArray, src: ArrayLike, dst: Array
     ndarray of shape (M,), bool
     """
     V = fs.vertices
-    v = V[vertex]
-    c1 = _cross_sign(v, V[fs.nxt[vertex]], src, dst)  # > 0: ccw of the outgoing edge
-    c2 = _cross_sign(src, dst, v, V[fs.wedge_end_vertex[vertex]])  # > 0: cw of the end
-    reflex = fs.reflex[vertex]
-    return np.where(reflex, ~((c1 < 0) & (c2 < 0)), (c1 >= 0) & (c2 >= 0))
+    first, last = V[fs.nxt[vertex]], V[fs.wedge_end_vertex[vertex]]
+    return in_wedge(V[vertex], first, last, src, dst, fs.reflex[vertex])
 
 
 # -- where a point stands, what it sees ----------------------------------------------------
@@ -162,7 +123,7 @@ def _locate(fs: FreeSpace, p: FloatArray) -> tuple[IntArray, IntArray]:
     lo, hi = np.minimum(V, W), np.maximum(V, W)
     box = np.all((lo <= p) & (p <= hi), axis=1)
     idx = np.flatnonzero(box)
-    on = idx[_cross_sign(V[idx], W[idx], V[idx], p) == 0] if len(idx) else idx
+    on = idx[cross_sign(V[idx], W[idx], V[idx], p) == 0] if len(idx) else idx
     return at, on
 
 
@@ -202,8 +163,8 @@ def _window_rays(fs: FreeSpace, view: _View) -> tuple[IntArray, FloatArray, IntA
     wev = fs.wedge_end_vertex
     org = V[seen]
     d = org - p
-    s1 = _cross_sign(p, org, org, V[nxt[seen]])
-    s2 = _cross_sign(p, org, org, V[wev[seen]])
+    s1 = cross_sign(p, org, org, V[nxt[seen]])
+    s2 = cross_sign(p, org, org, V[wev[seen]])
     f1 = (s1 == 0) & (np.einsum("ij,ij->i", d, V[nxt[seen]] - org) > 0)
     f2 = (s2 == 0) & (np.einsum("ij,ij->i", d, V[wev[seen]] - org) > 0)
     same_side = ((s1 >= 0) & (s2 >= 0)) | ((s1 <= 0) & (s2 <= 0))
@@ -215,7 +176,7 @@ def _window_rays(fs: FreeSpace, view: _View) -> tuple[IntArray, FloatArray, IntA
     if not len(seen):
         return empty, np.zeros((0, 2)), empty
     # Rays (W) x vertices (V): exact side of every vertex, proper crossings of every edge.
-    o = _cross_sign(p, org[:, None, :], org[:, None, :], V[None, :, :])
+    o = cross_sign(p, org[:, None, :], org[:, None, :], V[None, :, :])
     crossing = (o * o[:, nxt]) < 0
     E = V[nxt] - V
     den = d[:, 0, None] * E[None, :, 1] - d[:, 1, None] * E[None, :, 0]
@@ -297,7 +258,7 @@ def _ray_groups(fs: FreeSpace, p: FloatArray, seen: IntArray) -> list[IntArray]:
     pt = p.tolist()
 
     def cmp(i: int, j: int) -> int:
-        return -int(_cross_sign(pt, V[i], pt, V[j]))
+        return -int(cross_sign(pt, V[i], pt, V[j]))
 
     for cluster in np.split(order, breaks):
         ids = seen[cluster].tolist()
@@ -305,7 +266,7 @@ def _ray_groups(fs: FreeSpace, p: FloatArray, seen: IntArray) -> list[IntArray]:
             ids = sorted(ids, key=cmp_to_key(cmp))
             run = [ids[0]]
             for i in ids[1:]:
-                if _cross_sign(pt, V[run[0]], pt, V[i]) == 0:
+                if cross_sign(pt, V[run[0]], pt, V[i]) == 0:
                     run.append(i)
                 else:
                     groups.append(np.array(run, dtype=np.int64))
@@ -360,7 +321,7 @@ def visibility_polygon(fs: FreeSpace, point: ArrayLike) -> Polygon | MultiPolygo
     D = V[rep] - p
     U = D / np.hypot(D[:, 0], D[:, 1])[:, None]
     U1 = np.roll(U, -1, axis=0)
-    cr = _cross_sign(p, V[rep], p, V[np.roll(rep, -1)])
+    cr = cross_sign(p, V[rep], p, V[np.roll(rep, -1)])
     mid = np.where((cr > 0)[:, None], U + U1, -(U + U1))
     opposite = cr == 0
     mid[opposite] = np.stack([-U[opposite, 1], U[opposite, 0]], axis=1)
@@ -392,7 +353,7 @@ def visibility_polygon(fs: FreeSpace, point: ArrayLike) -> Polygon | MultiPolygo
     empty |= ~np.isfinite(t[np.arange(K), best])
 
     def on_ray(k: NDArray[np.int64], q: NDArray[np.int64]) -> BoolArray:
-        cs = _cross_sign(p, V[rep[k]], p, V[q])
+        cs = cross_sign(p, V[rep[k]], p, V[q])
         return (cs == 0) & (np.einsum("ij,ij->i", V[rep[k]] - p, V[q] - p) > 0)
 
     def meet(k: NDArray[np.int64], e: NDArray[np.int64]) -> FloatArray:
@@ -564,33 +525,26 @@ def _segment_distance(U: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray
     return np.asarray(np.hypot(diff[..., 0], diff[..., 1]))
 
 
-def _nearly_tangent(F: FreeSpace, vertex: IntArray, direction: FloatArray) -> BoolArray:
-    """Like :func:`~swarmsim.geometry.geodesic.tangent_at`, with an angular slack.
+def _nearly_tangent(F: FreeSpace, vertex: IntArray, src: FloatArray, dst: FloatArray) -> BoolArray:
+    """Whether the leg ``src -> dst`` is tangent at ``vertex``, up to an angular slack.
 
     A candidate point is a rounded point of a window; a leg that runs exactly along an edge
     of ``F`` can come out a rounding error off its line and seem to cut the wedge.  Legs
-    within ``_TANGENT_SLACK`` radians of tangent are kept (this is only a filter).
+    within ``_TANGENT_SLACK`` radians of tangent are kept (this is only a filter):
+    :func:`~swarmsim.geometry.predicates.tangent_to_wedge` with that slack.
 
     Parameters
     ----------
     vertex : ndarray of shape (M,), int
-    direction : ndarray of shape (M, 2), float64
+    src, dst : ndarray of shape (M, 2), float64
 
     Returns
     -------
     ndarray of shape (M,), bool
     """
     V = F.vertices
-    u = V[F.nxt[vertex]] - V[vertex]
-    w = F.wedge_end[vertex]
-    dx, dy = direction[:, 0], direction[:, 1]
-    dn = np.hypot(dx, dy)
-    c1 = dx * u[:, 1] - dy * u[:, 0]
-    c2 = dx * w[:, 1] - dy * w[:, 0]
-    e1 = _TANGENT_SLACK * dn * np.hypot(u[:, 0], u[:, 1])
-    e2 = _TANGENT_SLACK * dn * np.hypot(w[:, 0], w[:, 1])
-    cuts = ((c1 > e1) & (c2 < -e2)) | ((c1 < -e1) & (c2 > e2))
-    return ~cuts
+    first, last = V[F.nxt[vertex]], V[F.wedge_end_vertex[vertex]]
+    return tangent_to_wedge(V[vertex], first, last, src, dst, slack=_TANGENT_SLACK)
 
 
 def _nearest_visible(
@@ -664,7 +618,7 @@ def _nearest_visible(
     L[L >= cap[:, None]] = np.inf
     if tangent:
         rr, cc = np.nonzero(np.isfinite(L))
-        ok = _nearly_tangent(F, u_vertex[rr], diff[rr, cc])
+        ok = _nearly_tangent(F, u_vertex[rr], U[rr], cand[rr, cc])
         L[rr[~ok], cc[~ok]] = np.inf
     n_ok = np.isfinite(L).sum(axis=1)
     order = np.argsort(L, axis=1, kind="stable")

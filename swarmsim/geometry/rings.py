@@ -9,10 +9,10 @@ between its neighbours.
 
 from __future__ import annotations
 
-from fractions import Fraction
-
 import numpy as np
 from numpy.typing import NDArray
+
+from swarmsim.geometry.predicates import orient2d
 
 __all__ = ["RingError", "normalise_ring", "signed_area"]
 
@@ -27,19 +27,6 @@ def signed_area(ring: NDArray[np.float64]) -> float:
     d = ring - ring[0]
     x, y = d[:, 0], d[:, 1]
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-
-
-def _orient(p: tuple[float, float], q: tuple[float, float], r: tuple[float, float]) -> int:
-    """Exact sign of the orientation of (p, q, r): a float filter, then rational arithmetic."""
-    ux, uy, vx, vy = q[0] - p[0], q[1] - p[1], r[0] - p[0], r[1] - p[1]
-    det = ux * vy - uy * vx
-    if abs(det) > 1e-12 * (abs(ux * vy) + abs(uy * vx)):
-        return 1 if det > 0 else -1
-    fx, fy = Fraction(p[0]), Fraction(p[1])
-    ex = (Fraction(q[0]) - fx) * (Fraction(r[1]) - fy) - (Fraction(q[1]) - fy) * (
-        Fraction(r[0]) - fx
-    )
-    return (ex > 0) - (ex < 0)
 
 
 def normalise_ring(coords: object, *, ccw: bool) -> NDArray[np.float64]:
@@ -77,22 +64,29 @@ def normalise_ring(coords: object, *, ccw: bool) -> NDArray[np.float64]:
         dedup.pop()
     if len(set(dedup)) < 3:
         raise RingError(f"needs at least 3 distinct vertices, got {len(set(dedup))}")
-    if all(_orient(dedup[0], dedup[1], p) == 0 for p in dedup[2:]):
+    if not np.any(orient2d(dedup[0], dedup[1], dedup[2:])):
         raise RingError("has zero area (all vertices are collinear)")
     # Drop collinear vertices until none is left; a reversal is a spike, not a vertex to drop.
     # Repeated sweeps: removing a vertex can make its neighbour collinear in turn.
     while len(dedup) >= 3:
         kept: list[tuple[float, float]] = []
         k = len(dedup)
+        ring = np.array(dedup, dtype=np.float64)
+        # Each vertex against its neighbours; recomputed below where a neighbour was dropped.
+        turn = orient2d(np.roll(ring, 1, axis=0), ring, np.roll(ring, -1, axis=0)).tolist()
+        prev_kept = False
         for i in range(k):
             a = kept[-1] if kept else dedup[i - 1]
             b, c = dedup[i], dedup[(i + 1) % k]
-            if _orient(a, b, c) == 0:
+            side = turn[i] if prev_kept or not kept else int(orient2d(a, b, c))
+            prev_kept = False
+            if side == 0:
                 forward = (b[0] - a[0]) * (c[0] - b[0]) + (b[1] - a[1]) * (c[1] - b[1])
                 if forward <= 0:
                     raise RingError(f"has a zero-width spike at vertex {list(b)}")
                 continue
             kept.append(b)
+            prev_kept = True
         if len(kept) == k:
             break
         dedup = kept

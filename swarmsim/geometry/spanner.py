@@ -123,6 +123,7 @@ from scipy.spatial import cKDTree
 
 from swarmsim.errors import PlannerError
 from swarmsim.geometry.domain import FreeSpace
+from swarmsim.geometry.predicates import cone_index, cross_filter, cross_sign, in_wedge_filter
 from swarmsim.geometry.visibility import in_free_wedge, segments_visible
 
 __all__ = [
@@ -151,7 +152,7 @@ BISECTORS = np.array([[_H, 0.5], [0.0, 1.0], [-_H, 0.5], [-_H, -0.5], [0.0, -1.0
 RAYS.setflags(write=False)
 BISECTORS.setflags(write=False)
 _COS30 = _H
-_EPS = 4e-15  # relative forward-error bound of the few-term expressions below
+_EPS = 4e-15  # relative error bound of the projections and slopes below (ties re-sorted exactly)
 N_SLOTS = 12  # slot 2 k + j: subcone j in {0, 1} of cone k
 POSITIVE = (0, 2, 4)
 
@@ -198,29 +199,13 @@ def cone_of(d: ArrayLike) -> I64:
 
 
 def _cone_ab(a: F64, b: F64) -> I64:
-    """Exact cone of ``b - a`` per row (float filter, rational fallback)."""
-    d = b - a
-    c = [RAYS[k, 0] * d[:, 1] - RAYS[k, 1] * d[:, 0] for k in range(3)]
-    err = _EPS * (np.abs(d[:, 0]) + np.abs(d[:, 1]))
-    for k in (1, 2):  # c[0] is d_y, whose sign is exact
-        for t in np.flatnonzero(np.abs(c[k]) <= err).tolist():
-            dx, dy = _fr(b[t, 0]) - _fr(a[t, 0]), _fr(b[t, 1]) - _fr(a[t, 1])
-            val = _fr(RAYS[k, 0]) * dy - _fr(RAYS[k, 1]) * dx
-            c[k][t] = float((val > 0) - (val < 0))
-    return _cone_from_signs(*c)
+    """Exact cone of ``b - a`` per row (the rays as given)."""
+    return cone_index(a, b, RAYS)
 
 
 def _side(u: F64, a: F64, b: F64) -> F64:
     """Sign of ``cross(u, b - a)`` per row, exactly (u exact as given)."""
-    d = b - a
-    s = u[:, 0] * d[:, 1] - u[:, 1] * d[:, 0]
-    err = _EPS * (np.abs(u[:, 0] * d[:, 1]) + np.abs(u[:, 1] * d[:, 0]))
-    out = np.sign(s)
-    for t in np.flatnonzero(np.abs(s) <= err).tolist():
-        dx, dy = _fr(b[t, 0]) - _fr(a[t, 0]), _fr(b[t, 1]) - _fr(a[t, 1])
-        val = _fr(u[t, 0]) * dy - _fr(u[t, 1]) * dx
-        out[t] = float((val > 0) - (val < 0))
-    return out
+    return cross_sign(np.zeros(2), u, a, b).astype(np.float64)
 
 
 # -- the result ---------------------------------------------------------------------------
@@ -468,7 +453,10 @@ def _candidates(inp: _Input, i: I64, j: I64, cmask: B8, open_: B8) -> _Cands:
     isv = keep & (vidx[i] >= 0)
     if isv.any():
         ix = np.flatnonzero(isv)
-        inside, certain = in_free_wedge(inp.fs, vidx[i[ix]], d[ix])
+        fs, at = inp.fs, vidx[i[ix]]
+        V = fs.vertices
+        ray0, ray1 = V[fs.nxt[at]], V[fs.wedge_end_vertex[at]]
+        inside, certain = in_wedge_filter(V[at], ray0, ray1, P[i[ix]], P[j[ix]], fs.reflex[at])
         keep[ix[certain & ~inside]] = False
     i, j, d, k = i[keep], j[keep], d[keep], k[keep]
     g = i * N_SLOTS + _slot(inp.frame, P, i, j, k)
@@ -623,18 +611,15 @@ def _first_hits(fs: FreeSpace, org: F64, D: F64, tmin: F64) -> tuple[F64, I64]:
         o, d, tm = org[s : s + step], D[s : s + step], tmin[s : s + step]
         ax = A[None, :, 0] - o[:, None, 0]
         ay = A[None, :, 1] - o[:, None, 1]
-        sa = d[:, None, 0] * ay - d[:, None, 1] * ax
-        bx = B[None, :, 0] - o[:, None, 0]
-        by = B[None, :, 1] - o[:, None, 1]
-        sb = d[:, None, 0] * by - d[:, None, 1] * bx
         den = d[:, None, 0] * E[None, :, 1] - d[:, None, 1] * E[None, :, 0]
         num = ax * E[None, :, 1] - ay * E[None, :, 0]
         with np.errstate(divide="ignore", invalid="ignore"):
             t = num / den
         # Only certain proper crossings count: uncertain signs could hide a grazed vertex.
-        ea = _EPS * (np.abs(d[:, None, 0] * ay) + np.abs(d[:, None, 1] * ax))
-        eb = _EPS * (np.abs(d[:, None, 0] * by) + np.abs(d[:, None, 1] * bx))
-        ok = (((sa > ea) & (sb < -eb)) | ((sa < -ea) & (sb > eb))) & (t > tm[:, None])
+        zero, ray, here = np.zeros(2), d[:, None, :], o[:, None, :]
+        pa, na = cross_filter(zero, ray, here, A[None, :, :])
+        pb, nb = cross_filter(zero, ray, here, B[None, :, :])
+        ok = ((pa & nb) | (na & pb)) & (t > tm[:, None])
         t = np.where(ok, t, np.inf)
         arg = t.argmin(axis=1)
         out[s : s + step] = t[np.arange(len(t)), arg]

@@ -18,31 +18,18 @@ recorded in :class:`~swarmsim.geometry.domain.FreeSpace`.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from fractions import Fraction
 
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from swarmsim.geometry.domain import FreeSpace
+from swarmsim.geometry.predicates import in_wedge, in_wedge_filter, sides_filter
 
 __all__ = ["in_free_wedge", "segments_visible"]
 
-# Forward error bound factor for a determinant evaluated as a sum of four products of
-# coordinates (about 45 units in the last place: generous, so that "certain" is certain).
-_ERR = 1e-14
 # Elements of one (segments x edges) block; bounds peak memory to a few tens of MB.
 _BLOCK = 1 << 20
-
-
-def _cross(
-    ux: NDArray[np.float64],
-    uy: NDArray[np.float64],
-    vx: NDArray[np.float64],
-    vy: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """2D cross product of direction vectors and its error bound."""
-    return ux * vy - uy * vx, _ERR * (np.abs(ux * vy) + np.abs(uy * vx))
 
 
 def in_free_wedge(
@@ -62,22 +49,15 @@ def in_free_wedge(
     -------
     inside, certain : ndarray of shape (M,), bool
         ``inside`` is meaningful where ``certain``; elsewhere the direction is too close to a
-        wedge boundary for a floating-point decision.
+        wedge boundary for a floating-point decision (on a boundary ray included).
+
+    Notes
+    -----
+    :func:`~swarmsim.geometry.predicates.in_wedge_filter` on the direction as given.
     """
-    v = fs.vertices[vertex]
-    u = fs.vertices[fs.nxt[vertex]] - v
-    w = fs.wedge_end[vertex]
-    dx, dy = direction[:, 0], direction[:, 1]
-    cu, eu = _cross(u[:, 0], u[:, 1], dx, dy)  # > 0: d is counter-clockwise of u
-    cw, ew = _cross(dx, dy, w[:, 0], w[:, 1])  # > 0: d is clockwise of w
-    certain = (np.abs(cu) > eu) & (np.abs(cw) > ew)
-    reflex = fs.reflex[vertex]
-    # Convex wedge: inside both half-planes.  Reflex wedge: outside the convex exterior wedge.
-    inside = np.where(reflex, (cu > 0) | (cw > 0), (cu > 0) & (cw > 0))
-    # Where the decision does not depend on the uncertain sign, it is certain all the same.
-    cu_pos, cw_pos = (cu > eu), (cw > ew)
-    certain |= np.where(reflex, cu_pos | cw_pos, (cu < -eu) | (cw < -ew))
-    return inside, certain
+    V = fs.vertices
+    first, last = V[fs.nxt[vertex]], V[fs.wedge_end_vertex[vertex]]
+    return in_wedge_filter(V[vertex], first, last, np.zeros(2), direction, fs.reflex[vertex])
 
 
 @dataclass(frozen=True)
@@ -123,36 +103,12 @@ def _edge_pass(
     k = len(V)
     m = len(a)
     nxt = np.roll(np.arange(k), -1)
-    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-    # Orientation of every ring vertex against every segment: dx*(vy-ay) - dy*(vx-ax).
-    S = np.stack([dx, -dy], axis=1)
-    Vt = np.stack([V[:, 1], V[:, 0]])
-    o = S @ Vt
-    o -= (dx * a[:, 1] - dy * a[:, 0])[:, None]
-    t = np.abs(S) @ np.abs(Vt)
-    t += (np.abs(dx * a[:, 1]) + np.abs(dy * a[:, 0]))[:, None]
-    t *= _ERR
-    pos = o > t
-    neg = o < -t
+    # Side of every ring vertex of every segment, and of both segment ends of every edge.
+    pos, neg = sides_filter(a, b, V)
     pos_q, neg_q = pos[:, nxt], neg[:, nxt]
-    # Orientation of the segment ends against every edge (p, q): ex*(y-py) - ey*(x-px).
-    E = V[nxt] - V
-    ce = E[:, 0] * V[:, 1] - E[:, 1] * V[:, 0]
-    Es = np.stack([E[:, 0], -E[:, 1]], axis=1)
-    te0 = np.abs(E[:, 0] * V[:, 1]) + np.abs(E[:, 1] * V[:, 0])
-    Esa = np.abs(Es)
-
-    def ends(pt: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-        X = np.stack([pt[:, 1], pt[:, 0]])
-        oe = (Es @ X).T
-        oe -= ce[None, :]
-        te = (Esa @ np.abs(X)).T
-        te += te0[None, :]
-        te *= _ERR
-        return oe > te, oe < -te
-
-    pos_a, neg_a = ends(a)
-    pos_b, neg_b = ends(b)
+    left, right = sides_filter(V, V[nxt], np.concatenate([a, b]))
+    pos_a, neg_a = left[:, :m].T, right[:, :m].T
+    pos_b, neg_b = left[:, m:].T, right[:, m:].T
     separated = (pos & pos_q) | (neg & neg_q) | (pos_a & pos_b) | (neg_a & neg_b)
     crossing = ((pos & neg_q) | (neg & pos_q)) & ((pos_a & neg_b) | (neg_a & pos_b))
     contact = ~(separated | crossing)
@@ -232,10 +188,13 @@ def segments_visible(
     zero = (d[:, 0] == 0) & (d[:, 1] == 0)
     blocked = np.zeros(m, dtype=bool)
     unsure = np.zeros(m, dtype=bool)
-    for ev, dirn in ((av, d), (bv, -d)):
+    V = fs.vertices
+    for ev, src, dst in ((av, A, B), (bv, B, A)):
         sel = (ev >= 0) & ~zero
         if sel.any():
-            inside, certain = in_free_wedge(fs, ev[sel], dirn[sel])
+            e = ev[sel]
+            first, last = V[fs.nxt[e]], V[fs.wedge_end_vertex[e]]
+            inside, certain = in_wedge_filter(V[e], first, last, src[sel], dst[sel], fs.reflex[e])
             idx = np.flatnonzero(sel)
             blocked[idx[certain & ~inside]] = True
             unsure[idx[~certain]] = True
@@ -264,25 +223,6 @@ def segments_visible(
     return out
 
 
-def _exact_in_wedge(fs: FreeSpace, k: int, end: NDArray[np.float64]) -> bool:
-    """Whether the direction from vertex ``k`` to ``end`` lies in its closed free wedge.
-
-    Rational arithmetic on the input coordinates: at a pinch point a direction along an
-    edge must be decided exactly, and this path is rare.
-    """
-    V = fs.vertices
-    cx, cy = (Fraction(float(t)) for t in V[k])
-    ux, uy = (Fraction(float(t)) for t in V[fs.nxt[k]])
-    wx, wy = (Fraction(float(t)) for t in V[fs.wedge_end_vertex[k]])
-    dx, dy = Fraction(float(end[0])) - cx, Fraction(float(end[1])) - cy
-    ux, uy, wx, wy = ux - cx, uy - cy, wx - cx, wy - cy
-    cu = ux * dy - uy * dx  # > 0: d is counter-clockwise of u
-    cw = dx * wy - dy * wx  # > 0: d is clockwise of w
-    if fs.reflex[k]:
-        return cu >= 0 or cw >= 0
-    return cu >= 0 and cw >= 0
-
-
 def _pinch_free(
     fs: FreeSpace,
     a: NDArray[np.float64],
@@ -291,6 +231,7 @@ def _pinch_free(
     bv: NDArray[np.int64],
 ) -> NDArray[np.bool_]:
     """False for segments that slip through a pinch point from one free wedge to another."""
+    V = fs.vertices
     ok = np.ones(len(a), dtype=bool)
     lines = shapely.linestrings(np.stack([a, b], axis=1))
     for c in fs.pinch_points:
@@ -307,8 +248,15 @@ def _pinch_free(
                     if vert >= 0:
                         wedges.append(frozenset([int(vert)]))
                     continue
-                inside = [k for k in copies.tolist() if _exact_in_wedge(fs, k, end)]
-                wedges.append(frozenset(inside))
+                inside = in_wedge(
+                    V[copies],
+                    V[fs.nxt[copies]],
+                    V[fs.wedge_end_vertex[copies]],
+                    V[copies],
+                    end,
+                    fs.reflex[copies],
+                )
+                wedges.append(frozenset(copies[inside].tolist()))
             if len(wedges) == 2 and not wedges[0] & wedges[1]:
                 ok[i] = False
     return ok
