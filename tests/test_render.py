@@ -521,8 +521,9 @@ def test_only_render_imports_image_libraries() -> None:
 def test_render_helpers_live_in_their_own_modules() -> None:
     import ast
 
+    import swarmsim.errors as errors
     import swarmsim.render as render
-    from swarmsim.render import errors, options, outputs
+    from swarmsim.render import options, outputs
 
     assert render.RenderError is errors.RenderError
     assert render.parse_size is options.parse_size
@@ -542,7 +543,7 @@ def test_render_helpers_live_in_their_own_modules() -> None:
             ):
                 back.append(path.name)
     assert back == []
-    assert {p.name for p in folder.glob("*.py")} >= {"errors.py", "options.py", "outputs.py"}
+    assert {p.name for p in folder.glob("*.py")} >= {"options.py", "outputs.py"}
 
 
 def test_check_output_checks_extension_and_folder(tmp_path: Path) -> None:
