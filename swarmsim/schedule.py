@@ -28,8 +28,9 @@ from swarmsim.instance import Instance
 __all__ = ["FORMAT", "Leg", "Route", "Schedule", "timeline", "verify"]
 
 FORMAT = "swarmsim.schedule/1"
-# Allowed cut into the true free space's round corners, as a fraction of the radius.
-_CHORD = 0.01
+# Allowed cut into the true free space, as a fraction of the radius: only rounding, since the
+# kernel's free space is eroded by r (1 - 1e-9) with polygonal corners around the round ones.
+_CHORD = 1e-9
 
 
 def _ro(a: ArrayLike, dtype: Any = np.float64) -> NDArray[Any]:

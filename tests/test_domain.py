@@ -16,11 +16,13 @@ from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
 from swarmsim import Domain, InvalidDomainError, SwarmsimError
-from swarmsim.geometry.domain import FreeSpace
+from swarmsim.geometry.domain import QUAD_SEGS, FreeSpace
 from swarmsim.geometry.rings import signed_area
 
 SQ = [(0, 0), (10, 0), (10, 10), (0, 10)]
 NAN, INF = float("nan"), float("inf")
+# Absolute rounding allowance of computed coordinates and distances, per unit of diagonal.
+ROUNDING = 1e-14
 
 
 def _raises(match: str, outer, holes=()) -> InvalidDomainError:
@@ -397,11 +399,14 @@ def test_free_space_structure(dom: Domain, radius: float) -> None:
         assert np.array_equal(fs.vertices, S.ring_vertices(dom))
     else:
         assert dom.polygon.covers(fs.polygon)
-        # every vertex of F is r from the walls of P, up to the chords that approximate the
-        # arcs (a vertex where a chord meets a straight part can be a little closer)
+        # Every vertex of F is r from the walls of P, or beyond a round corner on the
+        # polygonal arc around it, at most r / cos(pi / 32) away; no point of F's boundary
+        # (GEOS: exact segment-to-segment distance) is closer than r.
         clearance = shapely.distance(dom.polygon.boundary, shapely.points(fs.vertices))
-        assert (clearance <= radius * (1 + 1e-9)).all()
-        assert (clearance >= radius * 0.99).all()
+        assert (clearance <= radius / math.cos(math.pi / (4 * QUAD_SEGS)) * (1 + 1e-9)).all()
+        assert (clearance >= radius * (1 - 1e-9) - ROUNDING * dom.diagonal).all()
+        gap = shapely.distance(dom.polygon.boundary, fs.polygon.boundary)
+        assert gap >= radius * (1 - 1e-9) - ROUNDING * dom.diagonal
     # Reflex vertices, independently: the interior angle exceeds a half turn exactly when
     # the turn (prev -> v -> next) is clockwise, since the interior is on the left.
     p, q, n = fs.vertices[fs.prv], fs.vertices, fs.vertices[fs.nxt]

@@ -480,18 +480,19 @@ def test_eroded_detour_around_a_hole() -> None:
     # top (4, 7) -> (6, 7), and the mirror image.
     phi = 2 * math.atan2(1, 2)
     exact = 2 * 2 + 2 * phi + 2
-    # The arcs of F are chords inscribed in the circles, so F is a little larger than the
-    # true free space and the path a little shorter (the chords cut in by r (1 - cos(pi/32))).
-    assert exact * math.cos(math.pi / (4 * QUAD_SEGS)) < d1 <= exact * (1 + 1e-12)
+    # The arcs of F are polygonal arcs around the circles, so F is a little smaller than the
+    # true free space and the path a little longer, by at most a factor 1 / cos(pi / 32) on
+    # its arcs (domain.erode).
+    excess = (1 / math.cos(math.pi / (4 * QUAD_SEGS)) - 1) * 2 * phi
+    assert exact < d1 <= exact + excess
     assert d1 > d0
 
 
 @S.fast(25)
 @given(st.data(), st.sampled_from([0.1, 0.3]))
 def test_discs_along_paths_keep_their_clearance(data: st.DataObject, radius: float) -> None:
-    # A disc following a path stays off the walls, up to the chord approximation of F's arcs
-    # (domain.py: "about 0.5% of r"; GEOS spreads an arc over floor(angle / quantum) chords,
-    # so a chord can be a little longer than a quantum: measured up to 0.55% of r).
+    # A disc following a path stays off the walls: F's corners are polygons around the round
+    # ones (domain.erode), eroded by r (1 - 1e-9), up to rounding.
     dom = data.draw(S.domains())
     fs = dom.free_space(radius)
     assume(not fs.is_empty)
@@ -499,7 +500,7 @@ def test_discs_along_paths_keep_their_clearance(data: st.DataObject, radius: flo
     clearance = shapely.distance(dom.polygon.boundary, shapely.points(pts))
     assume((clearance >= radius * (1 - 1e-9)).all())
     oracle = GeodesicOracle(fs, pts)
-    bound = radius * 0.99
+    bound = radius * (1 - 1e-9) - 1e-14 * dom.diagonal
     for i in range(len(pts)):
         for j in range(len(pts)):
             if i != j and np.isfinite(oracle.distances[i, j]):

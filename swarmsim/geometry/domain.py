@@ -4,6 +4,12 @@ A :class:`Domain` is the closed region ``P`` bounded by one outer ring, minus th
 of its holes.  :meth:`Domain.free_space` erodes it by a radius ``r`` into the set ``F`` of
 legal disc centres and returns a :class:`FreeSpace`: the arrays every geometric kernel reads
 (vertices, edges, the free wedge at every vertex, reflex vertices, pinch points).
+
+The true ``F`` has round corners: around every reflex vertex ``v`` of ``P`` (a wall corner
+that juts into the free space) it is bounded by an arc of the circle of radius ``r`` about
+``v``.  :func:`erode` replaces each such arc by a polygonal arc *around* it (circumscribed:
+its vertices outside the circle, every edge tangent to it), so ``F`` as built contains no
+point closer than ``r`` to a wall, and a path planned in it keeps a disc off the walls.
 """
 
 from __future__ import annotations
@@ -22,11 +28,15 @@ from shapely.geometry import LinearRing, MultiPolygon, Polygon
 from swarmsim.errors import InvalidDomainError
 from swarmsim.geometry.rings import RingError, normalise_ring
 
-__all__ = ["Domain", "FreeSpace"]
+__all__ = ["QUAD_SEGS", "Domain", "FreeSpace", "erode"]
 
-# Arcs of the eroded free space are approximated by this many segments per quarter circle.
-# Chords cut inside the true arc by at most r * (1 - cos(pi / 32)) ~ 0.5% of r.
+# The round corners of the eroded free space are replaced by polygonal arcs around them, with
+# pieces of at most a quarter turn / QUAD_SEGS: their vertices stand at most
+# r (1 / cos(pi / 32) - 1) ~ 0.48% of r beyond the true arc.
 QUAD_SEGS = 8
+# The free space is eroded by a hair less than r, so that a disc exactly r from a wall (as
+# Instance accepts it, up to the same relative tolerance) is a legal centre.
+_HAIR = 1e-9
 
 
 def _readonly(a: NDArray[Any]) -> NDArray[Any]:
@@ -300,6 +310,92 @@ def _node_touching_holes(holes: list[NDArray[np.float64]]) -> list[NDArray[np.fl
     return out
 
 
+def erode(domain: Domain, radius: float, *, quad_segs: int = QUAD_SEGS) -> Polygon | MultiPolygon:
+    """The domain without the points closer than ``radius`` to its walls, corners circumscribed.
+
+    ``P`` minus the union of, for every edge, the rectangle of the points within ``r`` of
+    the edge's line that project onto the edge, and, at every reflex vertex ``v`` of a
+    ring, a polygonal fan around the sector of points whose nearest wall point is ``v``.
+    The fan over a turn of angle ``theta`` is split into an even number ``k`` of equal
+    pieces of at most ``pi / (2 quad_segs)``; its outer vertices stand at ``r /
+    cos(theta / (2 k))`` from ``v`` at the pieces' mid-angles, so that each of its edges is
+    tangent to the circle of radius ``r`` about ``v`` (the first and the last continue the
+    offset edges, which are lengthened to meet them).  An even ``k`` keeps the tangent
+    point on the corner's bisector: a disc touching the corner there, as a Steiner robot
+    stands, stays a legal centre.
+
+    Every point of ``P`` closer than ``r`` to a wall is removed (its nearest wall point is
+    inside an edge, or a reflex vertex of a ring, also at a pinch point), and every point
+    removed is within ``r / cos(pi / (4 quad_segs))`` of a wall: ``F`` lies between the
+    exact erosions by that radius and by ``r``.  So a gap between a wall corner and a wall
+    a little wider than ``2 r`` can close where the exact erosion leaves it open (by at
+    most ``r (1 / cos(pi / (4 quad_segs)) - 1)``, 0.48% of ``r`` for the default).
+
+    Parameters
+    ----------
+    domain : Domain
+    radius : float
+        ``r > 0``; erosion is by ``r (1 - 1e-9)`` so that a disc exactly ``r`` from a wall
+        is kept.
+    quad_segs : int
+        Pieces per quarter turn (at least).
+
+    Returns
+    -------
+    shapely Polygon or MultiPolygon
+        Valid, possibly empty.
+
+    Notes
+    -----
+    O(n) vectorised construction of ``n`` rectangles and at most ``n`` fans of at most
+    ``4 quad_segs + 1`` vertices each, then one GEOS union and difference, O(m log m) in
+    the number ``m`` of their vertices.
+    """
+    base = domain.free_space(0.0)
+    r = float(radius) * (1 - _HAIR)
+    V, nxt, prv = base.vertices, base.nxt, base.prv
+    d = V[nxt] - V
+    u = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+    n = np.column_stack([-u[:, 1], u[:, 0]])  # towards the interior of P
+    u_in, n_in = u[prv], n[prv]
+    cross = u_in[:, 0] * u[:, 1] - u_in[:, 1] * u[:, 0]
+    dot = np.einsum("ij,ij->i", u_in, u)
+    corner = cross < 0  # a right turn: the interior wedge exceeds a half turn
+    theta = np.where(corner, np.arctan2(-cross, dot), 0.0)
+    quantum = math.pi / (2 * quad_segs)
+    k = np.maximum(2 * np.ceil(theta / (2 * quantum)), 2).astype(np.int64)
+    half = theta / (2 * k)
+    ext = r * np.tan(half)  # 0 where there is no corner
+    # The first and last outer vertex of every corner's fan, shared bit for bit with the
+    # lengthened rectangles, so that the union leaves no sliver between them.
+    first = V + r * n_in + ext[:, None] * u_in
+    last = V + r * n - ext[:, None] * u
+    start = V - ext[:, None] * u
+    stop = V[nxt] + ext[nxt][:, None] * u
+    rects = np.stack([start - r * n, stop - r * n, first[nxt], last], axis=1)
+    pieces = [shapely.polygons(rects)]
+    idx = np.flatnonzero(corner)
+    for kk in np.unique(k[idx]).tolist():
+        sel = idx[k[idx] == kk]
+        a0 = np.arctan2(n_in[sel, 1], n_in[sel, 0])
+        step = 2 * half[sel]
+        # Outer vertices 1 .. k-2 at the mid-angles of the pieces, turning clockwise.
+        m = np.arange(1, kk - 1)
+        ang = a0[:, None] - (m[None, :] + 0.5) * step[:, None]
+        rho = (r / np.cos(half[sel]))[:, None]
+        mid = V[sel][:, None, :] + rho[..., None] * np.stack([np.cos(ang), np.sin(ang)], axis=2)
+        fan = np.concatenate(
+            [V[sel][:, None], first[sel][:, None], mid, last[sel][:, None]], axis=1
+        )
+        pieces.append(shapely.polygons(fan))
+    walls = shapely.union_all(np.concatenate(pieces))
+    rest = shapely.difference(domain.polygon, walls)
+    parts = [g for g in shapely.get_parts(rest) if g.geom_type == "Polygon" and not g.is_empty]
+    if not parts:
+        return Polygon()
+    return parts[0] if len(parts) == 1 else MultiPolygon(parts)
+
+
 @dataclass(frozen=True, eq=False)
 class Domain:
     """A closed polygonal domain with holes, validated and normalised at construction.
@@ -434,9 +530,7 @@ class Domain:
                 rings = [(0, self.outer), *((0, h) for h in self.holes)]
                 cache[radius] = FreeSpace.from_rings(Polygon(self.outer, self.holes), rings, 0.0)
             else:
-                # A hair less than r, so that a robot exactly r from a wall is inside F.
-                geom = self.polygon.buffer(-radius * (1 - 1e-9), quad_segs=QUAD_SEGS)
-                cache[radius] = FreeSpace.from_polygon(geom, radius)
+                cache[radius] = FreeSpace.from_polygon(erode(self, radius), radius)
         return cache[radius]
 
     def __eq__(self, other: object) -> bool:
