@@ -81,6 +81,10 @@ _DEFAULT_NAME = "untitled"
 _DEFAULT_CLUSTERS = 3
 # The default spacing keeps point robots visibly apart without limiting dense swarms.
 _SPACING_FRACTION = 1e-3
+# Point robots are simulated as discs of this fraction of the diagonal unless [simulation]
+# radius says otherwise (swarmsim.simulation.run.RADIUS_FRACTION, not imported so that
+# scenarios load without the physics engine).
+_SIM_RADIUS_FRACTION = 0.005
 # Cluster spread, as a fraction of the domain's diagonal.
 _SIGMA_FRACTION = 1 / 20
 
@@ -221,7 +225,7 @@ def _scenario_from_dict(data: dict[str, Any], path: str | None) -> Scenario:
     domain = _parse_domain(_required_table(data, "domain", path), path)
     spec = _parse_robots(_required_table(data, "robots", path), path)
     name, description = _parse_meta(data.get("scenario", {}), path)
-    instance = _build_instance(domain, spec, path)
+    instance = _build_instance(domain, spec, path, _simulation_radius(data.get("simulation")))
     if name is None:
         name = Path(path).stem if path else _DEFAULT_NAME
     settings = {key: data.get(key, {}) for key in _SETTINGS_TABLES}
@@ -503,7 +507,17 @@ _ROBOT_MESSAGE = re.compile(r"^robot (\d+)\b")
 _PAIR_MESSAGE = re.compile(r"^robots (\d+) and (\d+) overlap")
 
 
-def _build_instance(domain: Domain, spec: _RobotSpec, path: str | None) -> Instance:
+def _simulation_radius(table: Any) -> float | None:
+    """The ``[simulation] radius`` when it is a usable number (``run`` checks it properly)."""
+    value: Any = table.get("radius") if isinstance(table, dict) else None
+    if not _is_number(value) or not math.isfinite(value) or value <= 0:
+        return None
+    return float(value)
+
+
+def _build_instance(
+    domain: Domain, spec: _RobotSpec, path: str | None, sim_radius: float | None = None
+) -> Instance:
     explicit = np.array(spec.positions, dtype=np.float64).reshape(-1, 2)
     m = len(explicit)
     if spec.generator is None:
@@ -514,7 +528,7 @@ def _build_instance(domain: Domain, spec: _RobotSpec, path: str | None) -> Insta
         # every explicit robot counts as awake here so that only their positions are checked.
         mine = tuple(a for a in spec.awake if 0 <= a < m) or tuple(range(m))
         _make_instance(domain, explicit, mine, spec, path, m)
-    generated = _generate(domain, explicit, spec, spec.generator, path)
+    generated = _generate(domain, explicit, spec, spec.generator, path, sim_radius)
     positions = np.concatenate([explicit, generated])
     return _make_instance(domain, positions, spec.awake, spec, path, m)
 
@@ -584,8 +598,15 @@ def _generate(
     spec: _RobotSpec,
     gen: _Generator,
     path: str | None,
+    sim_radius: float | None = None,
 ) -> NDArray[np.float64]:
-    """Positions of the generated robots, shape (count, 2), in the order they are added."""
+    """Positions of the generated robots, shape (count, 2), in the order they are added.
+
+    Point robots keep the clearance of the discs they are simulated as (``sim_radius``, or
+    0.5% of the diagonal) from the walls, in the free space for that radius, and by default
+    twice that from one another, so that a scenario that plans also runs; unless no free
+    space is left at that radius.
+    """
     radius = spec.radius
     fs = domain.free_space(radius)
     if fs.is_empty:
@@ -596,10 +617,21 @@ def _generate(
         )
     part = _target_part(fs, explicit, spec.awake)
     shapely.prepare(part)
+    keep, keep_part = radius, part
+    if radius == 0:
+        keep = sim_radius if sim_radius is not None else _SIM_RADIUS_FRACTION * domain.diagonal
+        sim = domain.free_space(keep)
+        if sim.is_empty:
+            keep = 0.0
+        else:
+            keep_part = _target_part(sim, explicit, spec.awake)
+            shapely.prepare(keep_part)
     spacing = gen.spacing
     if spacing is None:
-        spacing = max(2 * radius, domain.diagonal * _SPACING_FRACTION)
-    accept = _acceptor(domain, part, radius)
+        spacing = max(2 * keep, domain.diagonal * _SPACING_FRACTION)
+    # Candidates are drawn over ``part`` (the same draws as without the clearance), accepted
+    # in the component of the free space at the kept clearance.
+    accept = _acceptor(domain, keep_part, keep)
     rng = np.random.default_rng(gen.seed)
     if gen.placement == "grid":
         pts = _place_grid(part, accept, explicit, gen.count, spacing, rng)
@@ -614,6 +646,8 @@ def _generate(
         )
     if len(pts) < gen.count:
         where = "the reachable free space" + (f" (radius {radius!r})" if radius else "")
+        if radius == 0 and keep > 0:
+            where += f" {keep:.6g} from the walls (the radius point robots are simulated at)"
         raise ScenarioError(
             f"cannot place {gen.count} robots at least {spacing:.6g} apart in {where} with "
             f"placement {gen.placement!r}; only {len(pts)} fit. Lower robots.count, "
@@ -634,8 +668,7 @@ def _acceptor(
     def accept(pts: NDArray[np.float64]) -> NDArray[np.bool_]:
         ok = np.asarray(shapely.intersects_xy(part, pts[:, 0], pts[:, 1]), dtype=bool)
         if radius > 0 and ok.any():
-            # F's arcs are chords that cut slightly inside the true offset curve, so a point
-            # of F can be a little closer than r to a hole's corner: check the distance.
+            # F is eroded by a hair less than r: check the distance as Instance does, exactly.
             idx = np.flatnonzero(ok)
             ok[idx] = shapely.distance(boundary, shapely.points(pts[idx])) >= radius
         return ok
