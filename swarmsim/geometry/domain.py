@@ -345,12 +345,20 @@ def erode(domain: Domain, radius: float, *, quad_segs: int = QUAD_SEGS) -> Polyg
     shapely Polygon or MultiPolygon
         Valid, possibly empty.
 
+    Raises
+    ------
+    InvalidDomainError
+        ``radius`` not a finite number > 0.
+
     Notes
     -----
-    O(n) vectorised construction of ``n`` rectangles and at most ``n`` fans of at most
-    ``4 quad_segs + 1`` vertices each, then one GEOS union and difference, O(m log m) in
-    the number ``m`` of their vertices.
+    O(n) construction of ``n`` rectangles and at most ``n`` fans of at most ``2 quad_segs
+    + 1`` vertices each (a convex hole's pieces make one convex polygon, built directly),
+    then one GEOS union, by disjoint subsets, and one difference: O(m log m) in the number
+    ``m`` of their vertices, plus the overlay work where pieces overlap.
     """
+    if not (math.isfinite(radius) and radius > 0):
+        raise InvalidDomainError(f"erosion radius must be a finite number > 0, got {radius}")
     base = domain.free_space(0.0)
     r = float(radius) * (1 - _HAIR)
     V, nxt, prv = base.vertices, base.nxt, base.prv
@@ -373,22 +381,34 @@ def erode(domain: Domain, radius: float, *, quad_segs: int = QUAD_SEGS) -> Polyg
     start = V - ext[:, None] * u
     stop = V[nxt] + ext[nxt][:, None] * u
     rects = np.stack([start - r * n, stop - r * n, first[nxt], last], axis=1)
-    pieces = [shapely.polygons(rects)]
+    # The outer vertices of every corner's fan, turning clockwise: first, the pieces'
+    # mid-angles 1 .. k-2, last.
+    rim: dict[int, NDArray[np.float64]] = {}
     idx = np.flatnonzero(corner)
     for kk in np.unique(k[idx]).tolist():
         sel = idx[k[idx] == kk]
         a0 = np.arctan2(n_in[sel, 1], n_in[sel, 0])
-        step = 2 * half[sel]
-        # Outer vertices 1 .. k-2 at the mid-angles of the pieces, turning clockwise.
         m = np.arange(1, kk - 1)
-        ang = a0[:, None] - (m[None, :] + 0.5) * step[:, None]
-        rho = (r / np.cos(half[sel]))[:, None]
-        mid = V[sel][:, None, :] + rho[..., None] * np.stack([np.cos(ang), np.sin(ang)], axis=2)
-        fan = np.concatenate(
-            [V[sel][:, None], first[sel][:, None], mid, last[sel][:, None]], axis=1
-        )
-        pieces.append(shapely.polygons(fan))
-    walls = shapely.union_all(np.concatenate(pieces))
+        ang = a0[:, None] - (m[None, :] + 0.5) * (2 * half[sel])[:, None]
+        rho = (r / np.cos(half[sel]))[:, None, None]
+        mid = V[sel][:, None, :] + rho * np.stack([np.cos(ang), np.sin(ang)], axis=2)
+        outer = np.concatenate([first[sel][:, None], mid, last[sel][:, None]], axis=1)
+        rim.update(zip(sel.tolist(), outer, strict=True))
+    sizes = [len(domain.outer), *(len(h) for h in domain.holes)]
+    ends = np.cumsum(sizes)
+    pieces = []
+    for ring, (lo, hi) in enumerate(zip(ends - sizes, ends, strict=True)):
+        if ring > 0 and corner[lo:hi].all():
+            # A convex hole: with its rectangles and fans it makes the convex polygon of
+            # its fans' outer vertices (the same points), one piece instead of 2 per vertex.
+            pieces.append(shapely.polygons(np.concatenate([rim[i] for i in range(lo, hi)])))
+            continue
+        pieces.extend(shapely.polygons(rects[lo:hi]))
+        for i in range(lo, hi):
+            if corner[i]:
+                pieces.append(shapely.polygons(np.concatenate([V[i][None], rim[i]])))
+    # Rings far apart (more than 2r) give disjoint sets of pieces: much faster to unite.
+    walls = shapely.disjoint_subset_union_all(np.array(pieces, dtype=object))
     rest = shapely.difference(domain.polygon, walls)
     parts = [g for g in shapely.get_parts(rest) if g.geom_type == "Polygon" and not g.is_empty]
     if not parts:
