@@ -382,14 +382,17 @@ def test_radius_that_does_not_fit_is_a_clear_error() -> None:
 def test_cli_default_radius_too_big_is_one_line_error(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    # open_field without its [simulation] radius: the default disc size (0.5% of the
-    # diagonal) does not fit robot 6, which stands 0.022 from a wall.
-    text = (SCENARIOS / "open_field.toml").read_text()
-    bare = tmp_path / "open_field.toml"
-    bare.write_text(text[: text.index("[simulation]")])
+    # Point robots without a [simulation] radius: the default disc size (0.5% of the
+    # diagonal, 0.707) does not fit robot 1, which stands 0.022 from a wall. (Generated
+    # robots keep that clearance: these are given.)
+    bare = tmp_path / "field.toml"
+    bare.write_text(
+        "[domain]\nouter = [[0, 0], [100, 0], [100, 100], [0, 100]]\n"
+        "[robots]\npositions = [[50, 50], [0.022, 30], [70, 70]]\n"
+    )
     assert main(["run", str(bare), "--no-render"]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "robot 6" in err and "largest radius" in err
+    assert err.count("\n") == 1 and "robot 1" in err and "largest radius" in err
 
 
 @pytest.mark.parametrize(
