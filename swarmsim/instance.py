@@ -14,8 +14,12 @@ from scipy.spatial import cKDTree
 from swarmsim.errors import InvalidInstanceError, UnreachableError
 from swarmsim.geometry.domain import Domain, FreeSpace
 
-__all__ = ["Instance"]
+__all__ = ["POINT_DISC_FRACTION", "Instance"]
 
+#: Point robots (radius 0) are simulated as discs of this fraction of the domain's diagonal
+#: unless a radius is set (:mod:`swarmsim.simulation.radius`); the robot generator keeps
+#: that clearance so that a generated scenario that plans also runs.
+POINT_DISC_FRACTION = 0.005
 # Relative slack for "exactly touching": discs that touch, or a disc touching a wall, are
 # valid starting positions.
 _TOUCH = 1e-9

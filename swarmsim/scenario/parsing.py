@@ -126,7 +126,7 @@ def _scenario_from_dict(data: dict[str, Any], path: str | None) -> Scenario:
     domain = _parse_domain(_required_table(data, "domain", path), path)
     spec = _parse_robots(_required_table(data, "robots", path), path)
     name, description = _parse_meta(data.get("scenario", {}), path)
-    instance = _build_instance(domain, spec, path)
+    instance = _build_instance(domain, spec, path, _simulation_radius(data.get("simulation")))
     if name is None:
         name = Path(path).stem if path else DEFAULT_NAME
     settings = {key: data.get(key, {}) for key in SETTINGS_TABLES}
@@ -399,7 +399,17 @@ _ROBOT_MESSAGE = re.compile(r"^robot (\d+)\b")
 _PAIR_MESSAGE = re.compile(r"^robots (\d+) and (\d+) overlap")
 
 
-def _build_instance(domain: Domain, spec: _RobotSpec, path: str | None) -> Instance:
+def _simulation_radius(table: Any) -> float | None:
+    """The ``[simulation] radius`` when it is a usable number (``run`` checks it properly)."""
+    value: Any = table.get("radius") if isinstance(table, dict) else None
+    if not _is_number(value) or not math.isfinite(value) or value <= 0:
+        return None
+    return float(value)
+
+
+def _build_instance(
+    domain: Domain, spec: _RobotSpec, path: str | None, sim_radius: float | None = None
+) -> Instance:
     explicit = np.array(spec.positions, dtype=np.float64).reshape(-1, 2)
     m = len(explicit)
     if spec.generator is None:
@@ -410,7 +420,9 @@ def _build_instance(domain: Domain, spec: _RobotSpec, path: str | None) -> Insta
         # every explicit robot counts as awake here so that only their positions are checked.
         mine = tuple(a for a in spec.awake if 0 <= a < m) or tuple(range(m))
         _make_instance(domain, explicit, mine, spec, path, m)
-    generated = generate_robots(domain, explicit, spec.awake, spec.radius, spec.generator, path)
+    generated = generate_robots(
+        domain, explicit, spec.awake, spec.radius, spec.generator, path, sim_radius
+    )
     positions = np.concatenate([explicit, generated])
     return _make_instance(domain, positions, spec.awake, spec, path, m)
 
