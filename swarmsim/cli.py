@@ -242,7 +242,8 @@ def _run_args(p: argparse.ArgumentParser) -> None:
         "--set",
         action="append",
         metavar="KEY=VALUE",
-        help="simulation setting over [simulation], repeatable (e.g. -S radius=0.02 -S dt=0.01)",
+        help="simulation setting over [simulation], repeatable (e.g. -S radius=0.02 -S dt=0.01; "
+        "-S sight_range=R: robots see only that far)",
     )
 
 

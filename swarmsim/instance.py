@@ -1,4 +1,4 @@
-"""A freeze-tag instance: a domain, robots, the initially awake set, radius and speed."""
+"""A freeze-tag instance: a domain, robots, the initially awake set, radius, speed and sight."""
 
 from __future__ import annotations
 
@@ -41,12 +41,17 @@ class Instance:
         Disc radius ``r >= 0``; ``0`` means point robots.
     speed : float
         Speed ``v > 0``, the same for every robot.
+    sight_range : float or None
+        How far a robot sees (centre to centre; walls block sight): a finite number > 0,
+        or None for unlimited sight (the paper's VFTP).  Used by the visibility metric and
+        the sight trigger.  Default None.
 
     Raises
     ------
     InvalidInstanceError
         A robot outside ``P``, inside a hole or closer than ``r`` to a wall; two discs
-        overlapping; an awake index out of range or repeated; a bad radius or speed.
+        overlapping; an awake index out of range or repeated; a bad radius, speed or
+        sight range.
     UnreachableError
         A robot lies in a component of the free space that holds no awake robot.
     """
@@ -56,6 +61,7 @@ class Instance:
     awake: tuple[int, ...]
     radius: float
     speed: float
+    sight_range: float | None
 
     def __init__(
         self,
@@ -64,6 +70,7 @@ class Instance:
         awake: Any = (0,),
         radius: float = 0.0,
         speed: float = 1.0,
+        sight_range: float | None = None,
     ) -> None:
         if not isinstance(domain, Domain):
             raise InvalidInstanceError(f"domain must be a swarmsim.Domain, got {type(domain)}")
@@ -76,6 +83,7 @@ class Instance:
             raise InvalidInstanceError(f"radius must be a finite number >= 0, got {radius}")
         if not math.isfinite(speed) or speed <= 0:
             raise InvalidInstanceError(f"speed must be a finite number > 0, got {speed}")
+        sight_range = _check_sight_range(sight_range)
         try:
             pos = np.array(positions, dtype=np.float64)
         except (TypeError, ValueError):
@@ -97,6 +105,7 @@ class Instance:
         object.__setattr__(self, "awake", aw)
         object.__setattr__(self, "radius", radius)
         object.__setattr__(self, "speed", speed)
+        object.__setattr__(self, "sight_range", sight_range)
         _check_reachable(self)
 
     @property
@@ -123,6 +132,7 @@ class Instance:
             "awake": self.awake,
             "radius": self.radius,
             "speed": self.speed,
+            "sight_range": self.sight_range,
         }
         kw.update(changes)
         return Instance(**kw)
@@ -136,16 +146,39 @@ class Instance:
             and self.awake == other.awake
             and self.radius == other.radius
             and self.speed == other.speed
+            and self.sight_range == other.sight_range
         )
 
     def __hash__(self) -> int:
-        return hash((self.domain, self.positions.tobytes(), self.awake, self.radius, self.speed))
+        return hash(
+            (
+                self.domain,
+                self.positions.tobytes(),
+                self.awake,
+                self.radius,
+                self.speed,
+                self.sight_range,
+            )
+        )
 
     def __repr__(self) -> str:
+        sight = "" if self.sight_range is None else f", sight_range={self.sight_range:g}"
         return (
             f"Instance({self.domain!r}, robots={self.n_robots}, awake={self.awake}, "
-            f"radius={self.radius:g}, speed={self.speed:g})"
+            f"radius={self.radius:g}, speed={self.speed:g}{sight})"
         )
+
+
+def _check_sight_range(value: Any) -> float | None:
+    """None, or a finite number > 0 (as float)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidInstanceError(f"sight_range must be a number or None, got {value!r}")
+    x = float(value)
+    if not math.isfinite(x) or x <= 0:
+        raise InvalidInstanceError(f"sight_range must be a finite number > 0, got {value!r}")
+    return x
 
 
 def _check_awake(awake: Any, n: int) -> tuple[int, ...]:

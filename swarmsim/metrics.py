@@ -5,7 +5,9 @@ point where the two discs touch (centres within ``2r``; for point robots, to the
 itself): the exact geodesic distance to that disc, see
 :meth:`~swarmsim.geometry.geodesic.GeodesicOracle.contact_distances`.  *Visibility* (VFTP):
 the waker walks the shortest path of ``F`` to the first point from which the segment to the
-sleeper's centre lies in the domain ``P`` (the geodesic visibility distance, asymmetric).
+sleeper's centre lies in the domain ``P`` (the geodesic visibility distance, asymmetric),
+and, with a sight range ``R`` (:attr:`swarmsim.Instance.sight_range`), is at most ``R``
+long: see :mod:`swarmsim.geometry.gvd`.
 
 A :class:`Metric` answers distances for whole matrices or selected pairs, and gives the leg
 (a polyline ending at the wake point) that realises a distance.
@@ -101,17 +103,31 @@ class ContactMetric:
 
 
 class SightMetric:
-    """Geodesic visibility distance (GVD) among ``points`` in ``domain``."""
+    """Geodesic visibility distance (GVD) among ``points`` in ``domain``, sight reaching
+    ``sight_range`` (None: unlimited).
+
+    ``pairs`` builds only the sight regions of the sleepers asked for and only the asked
+    pairs' legs (:meth:`~swarmsim.geometry.gvd.VisibilityOracle.pair_distances`); ``matrix``
+    computes every column.
+    """
 
     name = "visibility"
 
-    def __init__(self, domain: Domain, radius: float, points: ArrayLike) -> None:
+    def __init__(
+        self, domain: Domain, radius: float, points: ArrayLike, sight_range: float | None = None
+    ) -> None:
         from swarmsim.geometry.gvd import VisibilityOracle
 
         self.domain = domain
         self.radius = float(radius)
+        self.sight_range = sight_range
         self.free_space = domain.free_space(self.radius)
-        self.oracle = VisibilityOracle(self.free_space, points, domain_space=domain.free_space(0.0))
+        self.oracle = VisibilityOracle(
+            self.free_space,
+            points,
+            domain_space=domain.free_space(0.0),
+            sight_range=sight_range,
+        )
         self.points = np.asarray(self.oracle.points)
 
     def matrix(self) -> NDArray[np.float64]:
@@ -127,10 +143,8 @@ class SightMetric:
         return GeodesicOracle(self.free_space, np.array([p, q], dtype=np.float64)).path(0, 1)
 
     def leg_from(self, p: ArrayLike, j: int) -> NDArray[np.float64]:
-        from swarmsim.geometry.gvd import gvd_path
-
         def leg(start: NDArray[np.float64]) -> NDArray[np.float64]:
-            return np.asarray(gvd_path(self.domain, self.radius, start, self.points[j]))
+            return self.oracle.path_from(start, j)
 
         return _from_rounded_point(self.free_space, self.domain, p, leg)
 
@@ -161,9 +175,13 @@ def _from_rounded_point(
 
 
 def make_metric(
-    domain: Domain, radius: float, points: ArrayLike, metric: str = "geodesic"
+    domain: Domain,
+    radius: float,
+    points: ArrayLike,
+    metric: str = "geodesic",
+    sight_range: float | None = None,
 ) -> ContactMetric | SightMetric:
-    """The metric called ``metric`` over ``points``.
+    """The metric called ``metric`` over ``points`` (``sight_range``: visibility only).
 
     Raises
     ------
@@ -173,7 +191,7 @@ def make_metric(
     if metric == "geodesic":
         return ContactMetric(domain, radius, points)
     if metric == "visibility":
-        return SightMetric(domain, radius, points)
+        return SightMetric(domain, radius, points, sight_range)
     raise InvalidInstanceError(f"unknown metric {metric!r}; choose one of {', '.join(METRICS)}")
 
 
@@ -184,7 +202,8 @@ def distance_matrix(instance: Instance, metric: str = "geodesic") -> NDArray[np.
     ----------
     instance : Instance
     metric : {"geodesic", "visibility"}
-        See the module docstring. ``"visibility"`` is asymmetric.
+        See the module docstring. ``"visibility"`` is asymmetric and uses the instance's
+        ``sight_range``.
 
     Returns
     -------
@@ -199,5 +218,7 @@ def distance_matrix(instance: Instance, metric: str = "geodesic") -> NDArray[np.
     >>> float(swarmsim.distance_matrix(inst)[0, 1])  # around the square hole
     4.23606797749979
     """
-    m = make_metric(instance.domain, instance.radius, instance.positions, metric)
+    m = make_metric(
+        instance.domain, instance.radius, instance.positions, metric, instance.sight_range
+    )
     return m.matrix()

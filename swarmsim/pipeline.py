@@ -23,6 +23,11 @@ own radius.  Discs that do not fit are refused by
 came from, and the largest radius that fits; :func:`swarmsim.simulation.simulate`, given
 a schedule planned for points, re-plans it through the same function.
 
+**Sight range.**  The ``sight_range`` simulation setting (``-S sight_range=R``) replaces
+the scenario's ``[robots] sight_range`` for the run: :func:`run_scenario` plans and
+simulates the instance with that range (the visibility metric and the sight trigger both
+use it).
+
 **Simulation settings.**  Layers, later ones winning: the scenario's ``[simulation]``
 table, then ``settings``, then keyword overrides; a ``None`` value is skipped, so an
 option left unset does not hide the table's value.  They are validated once, before
@@ -221,9 +226,15 @@ def choose_planner(
     return PlannerChoice(method, met, {**own, **(options or {})})
 
 
-def _plan(scenario: Scenario, choice: PlannerChoice, radius: SimulationRadius | None) -> PlannedRun:
-    """Plan (not verify) ``scenario``, for discs of ``radius`` if its robots are points."""
-    inst = scenario.instance
+def _plan(
+    scenario: Scenario,
+    choice: PlannerChoice,
+    radius: SimulationRadius | None,
+    instance: Instance | None = None,
+) -> PlannedRun:
+    """Plan (not verify) ``scenario`` (or ``instance``, one of its variants), for discs of
+    ``radius`` if its robots are points."""
+    inst = scenario.instance if instance is None else instance
     if radius is not None and inst.radius == 0:
         inst = as_discs(inst, radius, where=scenario.path or scenario.name)
         log.info("point robots planned as discs of radius %g (%s)", radius.value, radius.source)
@@ -324,8 +335,10 @@ def run_scenario(
     asked = SimulationSettings.from_layers(sc.simulation, settings, overrides)
     choice = choose_planner(sc, planner, metric, options)
     inst = sc.instance
+    if asked.sight_range is not None and asked.sight_range != inst.sight_range:
+        inst = inst.replace(sight_range=asked.sight_range)
     rad = simulation_radius(inst, asked.radius) if inst.radius == 0 else None
-    planned = _plan(sc, choice, rad)
+    planned = _plan(sc, choice, rad, inst)
     recording = simulate(inst, planned.schedule, settings=asked)
     return RunResult(
         scenario=sc,

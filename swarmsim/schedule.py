@@ -107,6 +107,10 @@ class Schedule:
         Largest wake time over all robots, Steiner robots included.
     info : dict
         Planner-specific extras (options, lower bounds, planning time); JSON-able.
+    sight_range : float or None
+        For visibility plans, the sight range the wake legs were planned for (a wake leg
+        ends where its target is seen within it); None: unlimited sight, and for geodesic
+        plans.
     """
 
     planner: str
@@ -122,6 +126,7 @@ class Schedule:
     makespan: float
     makespan_all: float
     info: dict[str, Any] = field(default_factory=dict)
+    sight_range: float | None = None
 
     def __post_init__(self) -> None:
         by: Any = self.woken_by
@@ -151,6 +156,7 @@ class Schedule:
         speed: float,
         routes: list[Route] | tuple[Route, ...],
         info: dict[str, Any] | None = None,
+        sight_range: float | None = None,
     ) -> Schedule:
         """Build a schedule whose times are recomputed from the routes (see :func:`timeline`)."""
         robots_a = _ro(robots)
@@ -172,6 +178,7 @@ class Schedule:
             makespan=float(scen.max()) if len(scen) else 0.0,
             makespan_all=float(wake.max()) if len(wake) else 0.0,
             info=dict(info or {}),
+            sight_range=None if sight_range is None else float(sight_range),
         )
 
     @classmethod
@@ -184,7 +191,8 @@ class Schedule:
         routes: list[Route] | tuple[Route, ...],
         info: dict[str, Any] | None = None,
     ) -> Schedule:
-        """A schedule over the instance's own robots (no Steiner robots), times recomputed."""
+        """A schedule over the instance's own robots (no Steiner robots), times recomputed;
+        a visibility plan carries the instance's sight range."""
         return cls.from_routes(
             planner=planner,
             metric=metric,
@@ -195,12 +203,16 @@ class Schedule:
             speed=instance.speed,
             routes=routes,
             info=info,
+            sight_range=instance.sight_range if metric == "visibility" else None,
         )
 
     # -- JSON --------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        """The Schedule JSON as a dict of plain Python values (nobody: ``null``)."""
-        return {
+        """The Schedule JSON as a dict of plain Python values (nobody: ``null``).
+
+        ``sight_range`` follows ``speed`` when it is set (visibility plans with a range).
+        """
+        head: dict[str, Any] = {
             "format": FORMAT,
             "planner": self.planner,
             "metric": self.metric,
@@ -209,6 +221,11 @@ class Schedule:
             "awake": list(self.awake),
             "radius": self.radius,
             "speed": self.speed,
+        }
+        if self.sight_range is not None:
+            head["sight_range"] = self.sight_range
+        return {
+            **head,
             "wake_time": self.wake_time.tolist(),
             "woken_by": [None if b == NOBODY else b for b in self.woken_by.tolist()],
             "makespan": self.makespan,
@@ -257,9 +274,20 @@ class Schedule:
                 makespan=float(data["makespan"]),
                 makespan_all=float(data["makespan_all"]),
                 info=dict(data.get("info", {})),
+                sight_range=_sight_range(data.get("sight_range")),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise ScheduleError(f"malformed schedule JSON: {exc!r}") from None
+
+
+def _sight_range(value: Any) -> float | None:
+    """A Schedule JSON's ``sight_range``: absent/null, or a finite number > 0."""
+    if value is None:
+        return None
+    x = float(value)
+    if isinstance(value, bool) or not math.isfinite(x) or x <= 0:
+        raise ValueError(f"sight_range must be a finite number > 0, got {value!r}")
+    return x
 
 
 def timeline(
@@ -314,8 +342,9 @@ def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDA
     its position, and each leg starts where the previous one ended; every path lies in the
     free space; every wake leg ends in contact (geodesic: within ``2r`` of the target; the
     target itself for point robots) or in sight (visibility: the segment to the target lies
-    in the domain); every robot is woken; the claimed wake times, ``woken_by``, makespan and
-    makespan_all match the recomputation from the routes.
+    in the domain, and is at most the instance's sight range long when it has one; the
+    schedule must be planned for that range); every robot is woken; the claimed wake
+    times, ``woken_by``, makespan and makespan_all match the recomputation from the routes.
 
     Parameters
     ----------
@@ -360,6 +389,15 @@ def _check_header(schedule: Schedule, instance: Instance) -> None:
         raise ScheduleError("radius or speed differ from the instance's")
     if schedule.metric not in ("geodesic", "visibility"):
         raise ScheduleError(f"unknown metric {schedule.metric!r}")
+    if schedule.metric == "visibility" and schedule.sight_range != instance.sight_range:
+        raise ScheduleError(
+            f"the schedule was planned for sight range {_show_range(schedule.sight_range)}, "
+            f"the instance's is {_show_range(instance.sight_range)}"
+        )
+
+
+def _show_range(value: float | None) -> str:
+    return "unlimited" if value is None else f"{value:g}"
 
 
 @dataclass(frozen=True)
@@ -466,6 +504,13 @@ def _check_wake_end(
         if not (np.allclose(here, R[j]) or P_tol.covers(sight)):
             raise ScheduleError(
                 f"robot {robot} leg {k} ends at {here.tolist()}, which does not see its target {j}"
+            )
+        reach = instance.sight_range
+        gap = float(np.hypot(*(here - R[j])))
+        if reach is not None and gap > reach + tol:
+            raise ScheduleError(
+                f"robot {robot} leg {k} ends {gap:.6g} from its target {j}, "
+                f"beyond the sight range {reach:g}"
             )
 
 

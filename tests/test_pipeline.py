@@ -205,7 +205,10 @@ def test_settings_layers_later_win_and_none_is_skipped() -> None:
     assert (s.ghost, s.dt, s.seed) == (True, 0.5, 4)
     assert isinstance(s.frame_rate, float) and s.frame_rate == 20.0
     assert SimulationSettings.from_layers(s.to_dict()) == s
-    assert list(s.to_dict()) == [f.name for f in dataclasses.fields(SimulationSettings)]
+    # sight_range appears only when set (reports of unlimited sight stay as they were).
+    names = [f.name for f in dataclasses.fields(SimulationSettings)]
+    assert list(s.to_dict()) == [n for n in names if n != "sight_range"]
+    assert list(s.replace(sight_range=2.0).to_dict()) == names
     with pytest.raises(swarmsim.SimulationError, match="'dt' must be"):
         s.replace(dt=0)
     # A run's settings are not settings one can ask for.

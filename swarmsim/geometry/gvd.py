@@ -8,19 +8,28 @@ region.
 
 The *geodesic visibility distance* from a waker ``a`` to a sleeper ``b`` (DESIGN.md, section
 1) is the length of a shortest path in the free space ``F`` (the domain ``P`` eroded by the
-robot radius) from ``a`` to the set ``X = Vis_P(b) ∩ F`` of legal positions that see ``b``
-(walls block sight, robots do not).  It is 0 when ``a`` sees ``b``.  Otherwise a shortest
-path to ``X`` is a shortest path from ``a`` to a last bend ``u`` (``a`` itself or a reflex
-vertex of ``F``) followed by a straight leg from ``u`` to the nearest point of ``X`` that
-``u`` sees within ``F``.  That point lies on a window of ``Vis_P(b)`` clipped to ``F`` (a
-segment in ``F`` that enters ``X`` enters it through a window), and on a window piece it is
-the foot of the perpendicular from ``u`` or an endpoint of the part of the piece that ``u``
-sees.  An endpoint of that visible part that is not an endpoint of the piece is cut off by an
-occluding reflex vertex ``v`` on the leg, and then the same path, bent at ``v`` instead, is
-found with ``u := v``.  So the minimum over ``u`` of ``d_F(a, u) + |u c|``, over the
-candidates ``c`` (the perpendicular foot or nearer endpoint, and both endpoints, of every
-piece) that ``u`` sees, is exact.  A bend ``u`` other than ``a`` only needs legs tangent at
-``u`` (a shortest path wraps around the vertices it bends at), which prunes most candidates.
+robot radius) from ``a`` to the set ``X`` of legal positions that see ``b``: with a sight
+range ``R``, ``X = {q in F : segment q b lies in P, |q - b| <= R}`` (``R`` infinite: the
+paper's VFTP, ``X = Vis_P(b) ∩ F``).  Sight is a line of sight between centres blocked by
+the walls of ``P`` only, not by robots and not by the clearance a disc needs: the segment
+``q b`` must lie in ``P``, not in ``F`` (the same test as the sight trigger of the
+simulation and :func:`swarmsim.schedule.verify`).  ``gvd_R`` is 0 exactly when ``a`` is in
+``X``.  Otherwise a shortest path to ``X`` is a shortest path from ``a`` to a last bend
+``u`` (``a`` itself or a reflex vertex of ``F``) followed by a straight leg from ``u`` to
+the nearest point of ``X`` that ``u`` sees within ``F``.  A segment of ``F`` enters ``X``
+through its boundary inside ``F``: a *window piece* (a window of ``Vis_P(b)`` clipped by the
+disc and by ``F``) or an *arc* (a part of the circle of radius ``R`` about ``b`` inside
+``Vis_P(b)`` and ``F``; its ends are where the circle crosses a window or an edge of ``P``
+or ``F``).  On a window piece the nearest point is the foot of the perpendicular from ``u``
+or an end; on an arc it is the radial point ``b + R (u - b) / |u - b|`` (the circle point
+nearest ``u``) when that lies on the arc, else an end, the distance along the circle from
+the radial point being monotone.  The nearest point ``u`` *sees* may instead be an end of
+the visible part of a piece or arc, cut off by an occluding reflex vertex ``v`` on the leg;
+then the same path, bent at ``v`` instead, is found with ``u := v``.  So the minimum over
+``u`` of ``d_F(a, u) + |u c|``, over the candidates ``c`` (perpendicular feet, radial
+points, and the ends of every piece and arc) that ``u`` sees, is exact; no point is
+sampled.  A bend ``u`` other than ``a`` only needs legs tangent at ``u`` (a shortest path
+wraps around the vertices it bends at), which prunes most candidates.
 
 Numerics: which vertices a point sees, which rays graze, their order and where they leave
 the region are decided by exact predicates (a floating-point filter, then rational
@@ -42,6 +51,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property, cmp_to_key
 
@@ -51,7 +61,7 @@ from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import MultiPolygon, Polygon
 
 from swarmsim.geometry.domain import Domain, FreeSpace
-from swarmsim.geometry.geodesic import GeodesicOracle, min_plus
+from swarmsim.geometry.geodesic import GeodesicOracle, visibility_graph
 from swarmsim.geometry.predicates import cross_sign, in_wedge, tangent_to_wedge
 from swarmsim.geometry.visibility import segments_visible
 
@@ -408,12 +418,64 @@ def _rings_to_polygon(
 # -- geodesic visibility distance ----------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class _Pieces:
-    """Window pieces in ``F`` of G sleepers, padded to Q pieces per sleeper.
+# -- the sight region of a sleeper ---------------------------------------------------------
 
-    ``a`` and ``b`` are the ends, ``vertex_a`` and ``vertex_b`` the vertex of ``F`` each
-    end is (else -1), ``valid`` marks the real pieces.
+
+class _Target:
+    """One sleeper's sight region ``X`` and the legs found so far from the reflex vertices.
+
+    ``X`` is the set of points of ``F`` that see the sleeper in ``P`` within the sight range:
+    its visibility polygon in ``P``, clipped by the disc of the range and by ``F``.  A
+    segment of ``F`` enters ``X`` through a *window piece* (a window of the visibility
+    polygon, clipped) or an *arc* (a part of the range circle inside the visibility polygon
+    and ``F``); both are stored here.  ``rsees[r]``: reflex vertex ``r`` of ``F`` is in
+    ``X`` already.
+
+    The leg cache grows as queries need it: ``h[r]`` finite is the exact length of the
+    shortest straight leg, tangent at reflex vertex ``r`` and seen in ``F``, to a candidate
+    point of ``X`` (``hp[r]``); ``h[r]`` infinite means there is none shorter than
+    ``done[r]``.  A cached leg is never wrong, only possibly not looked for yet.
+    """
+
+    __slots__ = (
+        "a",
+        "arc_a",
+        "arc_b",
+        "arc_start",
+        "arc_sweep",
+        "b",
+        "done",
+        "h",
+        "hp",
+        "rsees",
+        "vertex_a",
+        "vertex_b",
+    )
+
+    def __init__(
+        self,
+        rsees: BoolArray,
+        reflex: FloatArray,
+        windows: tuple[FloatArray, FloatArray, IntArray, IntArray],
+        arcs: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    ) -> None:
+        self.rsees = rsees
+        self.a, self.b, self.vertex_a, self.vertex_b = windows
+        self.arc_start, self.arc_sweep, self.arc_a, self.arc_b = arcs
+        self.h = np.where(rsees, 0.0, np.inf)
+        self.hp = np.where(rsees[:, None], reflex, np.nan)
+        self.done = np.where(rsees, np.inf, 0.0)
+
+
+@dataclass(frozen=True)
+class _Regions:
+    """The window pieces and arcs of G sight regions, padded to Q pieces and A arcs each.
+
+    ``a`` and ``b`` are the ends of the window pieces, ``vertex_a`` and ``vertex_b`` the
+    vertex of ``F`` each end is (else -1), ``valid`` marks the real pieces.  Arc ``k`` of
+    region ``g`` is the part of the circle of radius ``radius`` about ``centre[g]`` swept
+    counter-clockwise from angle ``arc_start[g, k]`` by ``arc_sweep[g, k]`` (``2 pi``: the
+    whole circle), from ``arc_a`` to ``arc_b``.
     """
 
     a: FloatArray  # (G, Q, 2)
@@ -421,45 +483,204 @@ class _Pieces:
     vertex_a: IntArray  # (G, Q)
     vertex_b: IntArray  # (G, Q)
     valid: BoolArray  # (G, Q)
+    centre: FloatArray  # (G, 2)
+    radius: float
+    arc_start: FloatArray  # (G, A)
+    arc_sweep: FloatArray  # (G, A)
+    arc_a: FloatArray  # (G, A, 2)
+    arc_b: FloatArray  # (G, A, 2)
+    arc_valid: BoolArray  # (G, A)
 
     @property
     def width(self) -> int:
         return int(self.a.shape[1])
 
+    @property
+    def n_arcs(self) -> int:
+        return int(self.arc_start.shape[1])
+
     @classmethod
-    def stack(cls, groups: list[tuple[FloatArray, FloatArray, IntArray, IntArray]]) -> _Pieces:
-        """Pad the pieces ``(a, b, vertex_a, vertex_b)`` of each sleeper to one width."""
-        G = len(groups)
-        Q = max([len(g[0]) for g in groups] + [0])
-        a = np.zeros((G, Q, 2))
-        b = np.zeros((G, Q, 2))
+    def stack(cls, targets: list[_Target], centres: FloatArray, radius: float) -> _Regions:
+        """Pad the pieces and arcs of each target to one width."""
+        G = len(targets)
+        Q = max([len(t.a) for t in targets] + [0])
+        A = max([len(t.arc_start) for t in targets] + [0])
+        a, b = np.zeros((G, Q, 2)), np.zeros((G, Q, 2))
         va = np.full((G, Q), -1, dtype=np.int64)
         vb = np.full((G, Q), -1, dtype=np.int64)
         valid = np.zeros((G, Q), dtype=bool)
-        for k, (ga, gb, gva, gvb) in enumerate(groups):
-            q = len(ga)
-            a[k, :q], b[k, :q], va[k, :q], vb[k, :q], valid[k, :q] = ga, gb, gva, gvb, True
-        return cls(a, b, va, vb, valid)
+        st, sw = np.zeros((G, A)), np.zeros((G, A))
+        aa, ab = np.zeros((G, A, 2)), np.zeros((G, A, 2))
+        av = np.zeros((G, A), dtype=bool)
+        for k, t in enumerate(targets):
+            q, n = len(t.a), len(t.arc_start)
+            a[k, :q], b[k, :q], va[k, :q], vb[k, :q] = t.a, t.b, t.vertex_a, t.vertex_b
+            valid[k, :q] = True
+            st[k, :n], sw[k, :n], aa[k, :n], ab[k, :n] = t.arc_start, t.arc_sweep, t.arc_a, t.arc_b
+            av[k, :n] = True
+        return cls(
+            a, b, va, vb, valid, np.asarray(centres).reshape(G, 2), radius, st, sw, aa, ab, av
+        )
 
 
-def _window_pieces(
-    P: FreeSpace, F: FreeSpace, view: _View
+def _range_clip(
+    P: FreeSpace, b: FloatArray, origin: IntArray, far: FloatArray, far_vertex: IntArray, rng: float
 ) -> tuple[FloatArray, FloatArray, IntArray, IntArray]:
-    """The windows of a view in ``P``, clipped to ``F`` (``F is P`` for radius 0).
+    """Windows ``P.vertices[origin] -> far`` clipped by the disc of radius ``rng`` about ``b``.
+
+    A window lies on a ray from ``b``: the part within range runs from its reflex vertex
+    (when that is within range) to its far end or to the point at distance ``rng`` on the
+    ray, whichever is nearer.
 
     Returns
     -------
-    a, b : ndarray of shape (Q, 2)
-        Piece ends.
-    vertex_a, vertex_b : ndarray of shape (Q,), int64
-        The vertex of ``F`` each end is, else -1.
+    a, b : ndarray of shape (W', 2)
+    vertex_a, vertex_b : ndarray of shape (W',), int64
+        The vertex of ``P`` each end is, else -1.
     """
-    origin, far, far_vertex = _window_rays(P, view)
-    if F is P:
-        return P.vertices[origin], far, origin, far_vertex
-    a, b = _clip_segments(F, P.vertices[origin], far)
-    none = np.full(len(a), -1, dtype=np.int64)
-    return a, b, none, none
+    v = P.vertices[origin]
+    if not math.isfinite(rng):
+        return v, far, origin, far_vertex
+    dv = np.hypot(*(v - b).T)
+    keep = dv <= rng
+    v, far, origin, far_vertex = v[keep], far[keep], origin[keep], far_vertex[keep]
+    dv = dv[keep]
+    cut = np.hypot(*(far - b).T) > rng
+    end = far.copy()
+    end[cut] = b + (v[cut] - b) * (rng / dv[cut])[:, None]
+    end_vertex = np.where(cut, -1, far_vertex)
+    return v, end, origin, end_vertex
+
+
+def _circle_cuts(
+    a: FloatArray, b: FloatArray, centre: FloatArray, rad: float
+) -> tuple[FloatArray, FloatArray]:
+    """Where the circle of radius ``rad`` about ``centre`` meets the segments ``a b`` (S, 2).
+
+    Returns
+    -------
+    angles : ndarray of shape (K,)
+        In ``(-pi, pi]``, sorted, near-duplicates (1e-12 radians) dropped.
+    points : ndarray of shape (K, 2)
+        The crossing points (on the segments, up to rounding).
+    """
+    d = b - a
+    f = a - centre
+    A = np.einsum("ij,ij->i", d, d)
+    B = np.einsum("ij,ij->i", f, d)
+    C = np.einsum("ij,ij->i", f, f) - rad * rad
+    disc = B * B - A * C
+    ok = (A > 0) & (disc >= 0)
+    root = np.sqrt(np.where(ok, disc, 0.0))
+    pts = []
+    for sign in (-1.0, 1.0):
+        t = np.divide(-B + sign * root, A, out=np.full_like(B, -1.0), where=ok)
+        on = ok & (t >= 0) & (t <= 1)
+        pts.append(a[on] + t[on, None] * d[on])
+    x = np.concatenate(pts)
+    if not len(x):
+        return np.zeros(0), np.zeros((0, 2))
+    ang = np.arctan2(x[:, 1] - centre[1], x[:, 0] - centre[0])
+    order = np.argsort(ang, kind="stable")
+    ang, x = ang[order], x[order]
+    keep = np.r_[True, np.diff(ang) > 1e-12]
+    if keep.sum() > 1 and ang[keep][0] + 2 * math.pi - ang[keep][-1] <= 1e-12:
+        keep[np.flatnonzero(keep)[-1]] = False
+    return ang[keep], x[keep]
+
+
+@dataclass(frozen=True)
+class _ArcCuts:
+    """The sub-arcs of one sleeper's range circle between consecutive cuts."""
+
+    angles: FloatArray  # (K,) cut angles, sorted (K = 0: the whole circle, uncut)
+    points: FloatArray  # (K, 2)
+    mids: FloatArray  # (max(K, 1), 2): the midpoint of each sub-arc (k -> k + 1, cyclic)
+
+
+def _arc_cuts(
+    P: FreeSpace, F: FreeSpace, b: FloatArray, rad: float, wa: FloatArray, wb: FloatArray
+) -> _ArcCuts:
+    """Cut the circle of radius ``rad`` about ``b`` where membership in ``X`` may change.
+
+    Along the circle, membership in ``b``'s visibility polygon changes only where the
+    circle crosses the polygon's boundary -- an edge of ``P`` or a window (``wa -> wb``) --
+    and membership in ``F`` only where it crosses an edge of ``F``: every crossing is a
+    cut, and between two cuts membership is that of the sub-arc's midpoint.
+    """
+    segs_a = [P.vertices, wa]
+    segs_b = [P.vertices[P.nxt], wb]
+    if F is not P:
+        segs_a.append(F.vertices)
+        segs_b.append(F.vertices[F.nxt])
+    sa, sb = np.concatenate(segs_a), np.concatenate(segs_b)
+    # Only segments that come within rad of b can cross the circle.
+    near = _segment_distance(b[None, :], sa, sb)[0] <= rad * (1 + 1e-12)
+    ang, pts = _circle_cuts(sa[near], sb[near], b, rad)
+    if len(ang):
+        nxt = np.append(ang[1:], ang[0] + 2 * math.pi)
+        mid = (ang + nxt) / 2
+    else:
+        mid = np.zeros(1)
+    mids = b + rad * np.column_stack([np.cos(mid), np.sin(mid)])
+    return _ArcCuts(ang, pts, mids)
+
+
+def _arcs_from_cuts(
+    cuts: _ArcCuts, inside: BoolArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The arcs of ``X`` on the circle: runs of inside sub-arcs, merged cyclically.
+
+    Returns
+    -------
+    start, sweep : ndarray of shape (A,)
+        Start angle and counter-clockwise sweep (``2 pi`` for the whole circle).
+    a, b : ndarray of shape (A, 2)
+        The arcs' ends.
+    """
+    K = len(cuts.angles)
+    empty = (np.zeros(0), np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)))
+    if K == 0:
+        if not inside[0]:
+            return empty
+        p = cuts.mids[:1]
+        return np.zeros(1), np.full(1, 2 * math.pi), p.copy(), p.copy()
+    if inside.all():
+        p = cuts.points[:1]
+        return cuts.angles[:1].copy(), np.full(1, 2 * math.pi), p.copy(), p.copy()
+    if not inside.any():
+        return empty
+    # Rotate so that sub-arc 0 is outside: every run then ends before the wrap.
+    k0 = int(np.flatnonzero(~inside)[0])
+    order = (np.arange(K) + k0) % K
+    flags = inside[order]
+    starts, sweeps, ends_a, ends_b = [], [], [], []
+    k = 0
+    while k < K:
+        if not flags[k]:
+            k += 1
+            continue
+        s = k
+        while k < K and flags[k]:
+            k += 1
+        first, last = int(order[s]), int(order[k - 1])
+        a0 = cuts.angles[first]
+        a1 = cuts.angles[(last + 1) % K] + (2 * math.pi if last + 1 >= K else 0.0)
+        starts.append(a0)
+        sweeps.append((a1 - a0) % (2 * math.pi) or 2 * math.pi)
+        ends_a.append(cuts.points[first])
+        ends_b.append(cuts.points[(last + 1) % K])
+    return np.array(starts), np.array(sweeps), np.array(ends_a), np.array(ends_b)
+
+
+def _region_distance(U: FloatArray, t: _Target, centre: FloatArray, rad: float) -> FloatArray:
+    """A lower bound (M,) on the distance from each point to the entry pieces of ``t``."""
+    out = np.full(len(U), np.inf)
+    if len(t.a):
+        out = _segment_distance(U, t.a, t.b).min(axis=1)
+    if len(t.arc_start):
+        out = np.minimum(out, np.abs(np.hypot(*(U - centre).T) - rad))
+    return out
 
 
 def _clip_segments(F: FreeSpace, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -552,11 +773,11 @@ def _nearest_visible(
     U: FloatArray,
     u_vertex: IntArray,
     group: IntArray,
-    pieces: _Pieces,
+    reg: _Regions,
     tangent: bool,
     cap: FloatArray,
 ) -> tuple[FloatArray, FloatArray]:
-    """For each bend, its nearest candidate point of its sleeper's pieces that it sees in F.
+    """For each bend, its nearest candidate point of its sleeper's region that it sees in F.
 
     Parameters
     ----------
@@ -566,8 +787,8 @@ def _nearest_visible(
     u_vertex : ndarray of shape (M,), int
         Vertex index of each bend in ``F``, or -1.
     group : ndarray of shape (M,), int
-        The sleeper (index into ``pieces``) each bend looks for.
-    pieces : _Pieces
+        The sleeper (index into ``reg``) each bend looks for.
+    reg : _Regions
     tangent : bool
         Keep only legs tangent at the bend (for reflex-vertex bends).
     cap : ndarray of shape (M,)
@@ -582,39 +803,28 @@ def _nearest_visible(
 
     Notes
     -----
-    Candidates per (bend, piece): the foot of the perpendicular when it falls inside the
-    piece, and both ends.  They are tested shortest first, in rounds of doubling width
+    Candidates per (bend, window piece): the foot of the perpendicular when it falls
+    inside the piece, and both ends; per (bend, arc): the radial point (the point of the
+    circle nearest the bend, on the ray from the centre through the bend) when it lies on
+    the arc, and both ends.  They are tested shortest first, in rounds of doubling width
     (one vectorised :func:`segments_visible` call per round), until each bend has found a
     visible one or run out.
     """
-    M, Q = len(U), pieces.width
+    M, Q, A = len(U), reg.width, reg.n_arcs
+    C = 3 * Q + 3 * A
     length = np.full(M, np.inf)
     point = np.full((M, 2), np.nan)
-    if M == 0 or Q == 0:
+    if M == 0 or C == 0:
         return length, point
-    rows_per_block = max(1, _BLOCK // (3 * Q))
+    rows_per_block = max(1, _BLOCK // C)
     if M > rows_per_block:
         for s in range(0, M, rows_per_block):
             sl = slice(s, s + rows_per_block)
             length[sl], point[sl] = _nearest_visible(
-                F, U[sl], u_vertex[sl], group[sl], pieces, tangent, cap[sl]
+                F, U[sl], u_vertex[sl], group[sl], reg, tangent, cap[sl]
             )
         return length, point
-    A, B, valid = pieces.a[group], pieces.b[group], pieces.valid[group]
-    AB = B - A
-    L2 = np.einsum("mqk,mqk->mq", AB, AB)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        t = np.einsum("mqk,mqk->mq", U[:, None, :] - A, AB) / L2
-    interior = (t > 0) & (t < 1) & valid
-    t = np.where(interior, t, 0.0)
-    foot = A + t[..., None] * AB
-    # Columns: feet (Q), first ends (Q), second ends (Q; absent for point pieces).
-    cand = np.concatenate([foot, A, B], axis=1)
-    diff = cand - U[:, None, :]
-    L = np.hypot(diff[..., 0], diff[..., 1])
-    L[:, :Q][~interior] = np.inf
-    L[:, Q : 2 * Q][~valid] = np.inf
-    L[:, 2 * Q :][~valid | (L2 == 0)] = np.inf
+    cand, L = _candidates(U, group, reg)
     L[L >= cap[:, None]] = np.inf
     if tangent:
         rr, cc = np.nonzero(np.isfinite(L))
@@ -623,24 +833,14 @@ def _nearest_visible(
     n_ok = np.isfinite(L).sum(axis=1)
     order = np.argsort(L, axis=1, kind="stable")
     active = n_ok > 0
-    pos, width, C = 0, 1, 3 * Q
+    pos, width = 0, 1
     while active.any():
         rows = np.flatnonzero(active)
         hi = min(pos + width, C)
         block = order[rows, pos:hi]
         rr, jj = np.nonzero(np.arange(pos, hi)[None, :] < n_ok[rows][:, None])
         r_, c_ = rows[rr], block[rr, jj]
-        g_, q_ = group[r_], c_ % Q
-        kind = c_ // Q
-        cv = np.where(
-            kind == 0, -1, np.where(kind == 1, pieces.vertex_a[g_, q_], pieces.vertex_b[g_, q_])
-        )
-        # A rounded piece end may lie a hair outside F: test the leg to a point a hair
-        # inside the piece instead, unless the end is a vertex.
-        tp = cand[r_, c_]
-        other = np.where((kind == 1)[:, None], pieces.b[g_, q_], pieces.a[g_, q_])
-        nudge = (kind > 0) & (cv < 0)
-        tp = np.where(nudge[:, None], tp + _NUDGE * (other - tp), tp)
+        tp, cv = _test_points(cand, r_, c_, group[r_], reg)
         vis = segments_visible(F, U[r_], tp, u_vertex[r_], cv)
         # The first visible candidate of a row in sorted order is its nearest.
         hit_rows, first = np.unique(r_[vis], return_index=True)
@@ -653,9 +853,96 @@ def _nearest_visible(
     return length, point
 
 
+def _candidates(U: FloatArray, group: IntArray, reg: _Regions) -> tuple[FloatArray, FloatArray]:
+    """Candidate points (M, C, 2) and their distances (M, C) from each bend (inf: none).
+
+    Columns: window feet, first ends, second ends (Q each); arc radial points, first ends,
+    second ends (A each).
+    """
+    Q, A = reg.width, reg.n_arcs
+    parts, lens = [], []
+    if Q:
+        Pa, Pb, valid = reg.a[group], reg.b[group], reg.valid[group]
+        AB = Pb - Pa
+        L2 = np.einsum("mqk,mqk->mq", AB, AB)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            t = np.einsum("mqk,mqk->mq", U[:, None, :] - Pa, AB) / L2
+        interior = (t > 0) & (t < 1) & valid
+        t = np.where(interior, t, 0.0)
+        foot = Pa + t[..., None] * AB
+        cw = np.concatenate([foot, Pa, Pb], axis=1)
+        diff = cw - U[:, None, :]
+        Lw = np.hypot(diff[..., 0], diff[..., 1])
+        Lw[:, :Q][~interior] = np.inf
+        Lw[:, Q : 2 * Q][~valid] = np.inf
+        Lw[:, 2 * Q :][~valid | (L2 == 0)] = np.inf
+        parts.append(cw)
+        lens.append(Lw)
+    if A:
+        c = reg.centre[group]
+        rel = U - c
+        gap = np.hypot(rel[:, 0], rel[:, 1])
+        theta = np.arctan2(rel[:, 1], rel[:, 0])
+        valid = reg.arc_valid[group]
+        off = np.mod(theta[:, None] - reg.arc_start[group], 2 * math.pi)
+        on = (off <= reg.arc_sweep[group]) & valid & (gap > 0)[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            radial = c + rel * (reg.radius / gap)[:, None]
+        ca = np.concatenate(
+            [
+                np.broadcast_to(radial[:, None, :], (len(U), A, 2)),
+                reg.arc_a[group],
+                reg.arc_b[group],
+            ],
+            axis=1,
+        )
+        diff = ca - U[:, None, :]
+        La = np.hypot(diff[..., 0], diff[..., 1])
+        La[:, :A][~on] = np.inf
+        La[:, A : 2 * A][~valid] = np.inf
+        La[:, 2 * A :][~valid] = np.inf
+        parts.append(ca)
+        lens.append(La)
+    if len(parts) == 1:
+        return parts[0], lens[0]
+    return np.concatenate(parts, axis=1), np.concatenate(lens, axis=1)
+
+
+def _test_points(
+    cand: FloatArray, r_: IntArray, c_: IntArray, g_: IntArray, reg: _Regions
+) -> tuple[FloatArray, IntArray]:
+    """The point to test sight to for each candidate ``(r_, c_)``, and its vertex (or -1).
+
+    A rounded end of a piece or an arc (a crossing with an edge) may lie a hair outside
+    ``F``: the leg is tested to a point a hair inside the piece or arc instead, unless the
+    end is a vertex (exact).
+    """
+    Q, A = reg.width, reg.n_arcs
+    tp = cand[r_, c_].copy()
+    cv = np.full(len(r_), -1, dtype=np.int64)
+    w = c_ < 3 * Q
+    if w.any():
+        kind, q = c_[w] // Q, c_[w] % Q
+        g = g_[w]
+        cv[w] = np.where(kind == 0, -1, np.where(kind == 1, reg.vertex_a[g, q], reg.vertex_b[g, q]))
+        other = np.where((kind == 1)[:, None], reg.b[g, q], reg.a[g, q])
+        nudge = (kind > 0) & (cv[w] < 0)
+        tw = tp[w]
+        tw[nudge] = tw[nudge] + _NUDGE * (other[nudge] - tw[nudge])
+        tp[w] = tw
+    e = ~w & ((c_ - 3 * Q) >= A)
+    if e.any():
+        kind, k = (c_[e] - 3 * Q) // A, (c_[e] - 3 * Q) % A
+        g = g_[e]
+        st, sw = reg.arc_start[g, k], reg.arc_sweep[g, k]
+        ang = np.where(kind == 1, st + _NUDGE * sw, st + (1 - _NUDGE) * sw)
+        tp[e] = reg.centre[g] + reg.radius * np.column_stack([np.cos(ang), np.sin(ang)])
+    return tp, cv
+
+
 @dataclass(frozen=True)
 class _Column:
-    """How every waker reaches one sleeper's visibility region."""
+    """How every waker reaches one sleeper's sight region."""
 
     dist: FloatArray  # (N,)
     via: IntArray  # (N,) _SEES, _DIRECT, _NONE, or the reflex node of the last bend
@@ -666,7 +953,8 @@ class VisibilityOracle:
     """Geodesic visibility distances (GVD) and paths among a fixed set of points.
 
     Takes the arguments of :class:`~swarmsim.geometry.geodesic.GeodesicOracle` (the free
-    space the paths run in, the points), and the domain whose walls block sight.
+    space the paths run in, the points), the domain whose walls block sight, and the sight
+    range.
 
     Parameters
     ----------
@@ -678,11 +966,15 @@ class VisibilityOracle:
         The domain ``P`` as a free space of radius 0 (``domain.free_space(0.0)``); sight is
         blocked by its walls only.  Default: ``free_space``, which is ``P`` when the radius
         is 0; required when it is not.
+    sight_range : float, optional
+        A point sees another only within this distance (centre to centre); None: at any
+        distance (the paper's VFTP).
 
     Raises
     ------
     ValueError
-        ``free_space`` has a radius > 0 and no ``domain_space`` is given.
+        ``free_space`` has a radius > 0 and no ``domain_space`` is given, or the sight
+        range is not a positive finite number.
 
     Attributes
     ----------
@@ -693,20 +985,26 @@ class VisibilityOracle:
         ``P`` as a free space of radius 0 (for sight).
     radius : float
         ``free_space.radius``.
+    sight_range : float or None
     geodesic : GeodesicOracle
         Geodesic distances in ``F`` among the points and to the reflex vertices of ``F``.
 
     Notes
     -----
-    Columns (sleepers) are computed on first use and cached, a few dozen together: each
-    sleeper's windows in ``P``, clipped to ``F``; then the nearest visible window point from
-    every waker that does not see the sleeper (only candidates shorter than the way to a
-    reflex vertex that sees the sleeper), which bounds each waker's distance; then the same
-    from the reflex vertices of ``F`` that can still beat some waker's bound.  Candidates
-    are tested for visibility in a few vectorised rounds, shortest first.  For N points,
-    R reflex vertices and V vertices, the sight tests cost O(N^2 V + N R V) and the window
-    legs O(N (N + R) W V) at worst for W windows, far less after pruning; N = 200 points
-    among 20 holes take about a second (radius 0).
+    The GVD from ``a`` to ``b`` with range ``R`` is the length of a shortest path in ``F``
+    from ``a`` to the region ``X = {q in F : segment q b in P, |q - b| <= R}``; 0 exactly
+    when ``a`` is in ``X``.  Each sleeper's region is computed once, on first use: its
+    windows in ``P`` (from the vertices it sees within range) clipped by the disc and by
+    ``F``, and the arcs of the range circle inside its visibility polygon and ``F`` (the
+    circle cut where it crosses an edge of ``P`` or ``F`` or a window; each sub-arc kept as
+    its midpoint is).  A query for pairs ``(i, j)`` then costs, per pair, the sight test,
+    the straight leg from ``i`` (capped by the way to a reflex vertex in ``X``), and the
+    legs from the reflex vertices of ``F`` that can still beat that: these are cached per
+    sleeper and reused by later queries.  Candidates are tested for visibility in a few
+    vectorised rounds, shortest first.  For N points, R reflex vertices and V vertices a
+    sleeper's region costs O(V^2) (windows, sight tests within range), a pair O(R) plus
+    the leg tests; so the GVD of the O(N) pairs of a spanner costs O(N V^2), while the
+    whole matrix costs O(N^2 V) at worst (N = 200 points among 20 holes: about a second).
 
     Examples
     --------
@@ -715,27 +1013,46 @@ class VisibilityOracle:
     >>> vo = VisibilityOracle(L.free_space(0.0), [(9, 1), (1, 5)])
     >>> round(float(vo.distances[1, 0]) ** 2, 9)  # 2 sqrt(2): to the window of (9, 1)
     8.0
+    >>> vo = VisibilityOracle(L.free_space(0.0), [(9, 1), (1, 5)], sight_range=3.0)
+    >>> round(float(vo.distances[1, 0]), 9)  # to the range circle about (9, 1)
+    5.485071252
     """
 
     def __init__(
-        self, free_space: FreeSpace, points: ArrayLike, *, domain_space: FreeSpace | None = None
+        self,
+        free_space: FreeSpace,
+        points: ArrayLike,
+        *,
+        domain_space: FreeSpace | None = None,
+        sight_range: float | None = None,
     ) -> None:
         if domain_space is None:
             if free_space.radius != 0:
                 raise ValueError("a free space of radius > 0 needs the domain_space for sight")
             domain_space = free_space
+        if sight_range is not None and not (math.isfinite(sight_range) and sight_range > 0):
+            raise ValueError(f"sight_range must be a finite number > 0, got {sight_range!r}")
         self.radius = free_space.radius
         self.free_space = free_space
         self.domain_space = domain_space
+        self.sight_range = None if sight_range is None else float(sight_range)
+        self._range = math.inf if sight_range is None else float(sight_range)
         pts = np.array(points, dtype=np.float64).reshape(-1, 2)
         pts.setflags(write=False)
         self.points = pts
-        self.geodesic = GeodesicOracle(self.free_space, pts)
         self._columns: dict[int, _Column] = {}
+        self._targets: dict[int, _Target] = {}
 
     @property
     def n_points(self) -> int:
         return int(self.points.shape[0])
+
+    @cached_property
+    def geodesic(self) -> GeodesicOracle:
+        """Geodesic distances in ``F`` among the points and to the reflex vertices of ``F``
+        (built on first use: queries from outside points, :meth:`distances_from` and
+        :meth:`path_from`, do not need it)."""
+        return GeodesicOracle(self.free_space, self.points)
 
     # -- public queries -------------------------------------------------------------------
     @cached_property
@@ -758,17 +1075,20 @@ class VisibilityOracle:
     def pair_distances(self, i: ArrayLike, j: ArrayLike) -> FloatArray:
         """GVD for selected pairs only (waker ``i``, sleeper ``j``), shape (P,).
 
-        Computes the columns of the sleepers in ``j`` only; the counterpart of
-        :meth:`swarmsim.geometry.geodesic.GeodesicOracle.pair_distances`.
+        Only the sight regions of the sleepers in ``j`` are built, and only the asked
+        pairs' legs are looked for (columns already computed are reused): the
+        counterpart of :meth:`swarmsim.geometry.geodesic.GeodesicOracle.pair_distances`.
         """
         ii = np.asarray(i, dtype=np.int64).ravel()
         jj = np.asarray(j, dtype=np.int64).ravel()
-        cols = np.unique(jj).tolist()
-        self._ensure(cols)
         out = np.empty(len(ii))
-        for c in cols:
-            sel = jj == c
+        known = np.array([int(c) in self._columns for c in jj.tolist()], dtype=bool)
+        for c in np.unique(jj[known]).tolist():
+            sel = known & (jj == c)
             out[sel] = self._columns[c].dist[ii[sel]]
+        rest = np.flatnonzero(~known)
+        if len(rest):
+            out[rest], _, _ = self._solve_pairs(ii[rest], jj[rest])
         return out
 
     def wake_point(self, i: int, j: int) -> FloatArray:
@@ -779,11 +1099,10 @@ class VisibilityOracle:
         ValueError
             If no point of ``F`` reachable from point ``i`` sees point ``j``.
         """
-        self._ensure([j])
-        col = self._columns[j]
-        if col.via[i] == _NONE:
+        _, via, wake = self._pair(i, j)
+        if via == _NONE:
             raise ValueError(f"point {i} cannot reach sight of point {j}")
-        return col.wake[i].copy()
+        return wake.copy()
 
     def path(self, i: int, j: int) -> FloatArray:
         """A shortest path in ``F`` from point ``i`` to a point that sees point ``j``.
@@ -791,146 +1110,286 @@ class VisibilityOracle:
         Returns
         -------
         ndarray of shape (K, 2)
-            Starts at point ``i`` and ends at :meth:`wake_point`; its length equals
-            ``distances[i, j]``.  ``K = 1`` when point ``i`` already sees point ``j``.
+            Starts at point ``i`` and ends at :meth:`wake_point`; its length equals the
+            GVD from ``i`` to ``j``.  ``K = 1`` when point ``i`` already sees point ``j``.
 
         Raises
         ------
         ValueError
             If no point of ``F`` reachable from point ``i`` sees point ``j``.
         """
-        self._ensure([j])
-        col = self._columns[j]
-        via = int(col.via[i])
-        a = self.points[i]
+        _, via, wake = self._pair(i, j)
         if via == _NONE:
             raise ValueError(f"point {i} cannot reach sight of point {j}")
+        return self._assemble(self.points[i], via, wake, lambda w: self.geodesic.path_to_node(i, w))
+
+    def path_from(self, p: ArrayLike, j: int) -> FloatArray:
+        """A shortest path in ``F`` from an arbitrary point ``p`` of ``F`` to sight of ``j``.
+
+        Uses (and extends) the cached sight region of point ``j``; ``p`` is joined to the
+        reflex vertices of ``F`` by a one-point geodesic oracle.
+
+        Returns
+        -------
+        ndarray of shape (K, 2)
+            From ``p`` to the wake point; ``K = 1`` when ``p`` sees ``j`` already.
+
+        Raises
+        ------
+        ValueError
+            If no point reachable from ``p`` sees point ``j``.
+        """
+        start = np.asarray(p, dtype=np.float64).reshape(1, 2)
+        go = GeodesicOracle(self.free_space, start)
+        same = np.array([bool(np.array_equal(start[0], self.points[j]))])
+        _, via, wake = self._solve(
+            go.points, go.to_reflex, np.zeros(1, np.int64), np.array([j]), same
+        )
+        if via[0] == _NONE:
+            raise ValueError(f"no point reachable from {start[0].tolist()} sees point {j}")
+        return self._assemble(start[0], int(via[0]), wake[0], lambda w: go.path_to_node(0, w))
+
+    def distances_from(self, p: ArrayLike, js: ArrayLike) -> FloatArray:
+        """GVD from an arbitrary point ``p`` of ``F`` to the points ``js``, shape (len(js),).
+
+        Builds the sight regions of ``js`` only (cached for later queries), and no
+        geodesic oracle over the oracle's own points.
+        """
+        start = np.asarray(p, dtype=np.float64).reshape(1, 2)
+        jj = np.asarray(js, dtype=np.int64).ravel()
+        go = GeodesicOracle(self.free_space, start)
+        same = np.all(self.points[jj] == start, axis=1)
+        dist, _, _ = self._solve(go.points, go.to_reflex, np.zeros(len(jj), np.int64), jj, same)
+        return dist
+
+    # -- computation ----------------------------------------------------------------------
+    @staticmethod
+    def _assemble(
+        a: FloatArray, via: int, wake: FloatArray, to_node: Callable[[int], FloatArray]
+    ) -> FloatArray:
+        """The polyline from ``a`` to ``wake`` by way of reflex node ``via``."""
         if via == _SEES:
             return a[None, :].copy()
-        if via == _DIRECT:
-            seq = [a, col.wake[i]]
-        else:
-            seq = [*self.geodesic.path_to_node(i, via), col.wake[i]]
+        seq = [a, wake] if via == _DIRECT else [*to_node(via), wake]
         out = [seq[0]]
         for q in seq[1:]:
             if not np.array_equal(q, out[-1]):
                 out.append(q)
         return np.array(out, dtype=np.float64)
 
-    # -- computation ----------------------------------------------------------------------
+    def _pair(self, i: int, j: int) -> tuple[float, int, FloatArray]:
+        """Distance, last bend and wake point of one pair (a cached column if there is one)."""
+        col = self._columns.get(j)
+        if col is not None:
+            return float(col.dist[i]), int(col.via[i]), col.wake[i]
+        d, via, wake = self._solve_pairs(np.array([i]), np.array([j]))
+        return float(d[0]), int(via[0]), wake[0]
+
     def _ensure(self, js: range | list[int]) -> None:
         """Compute the columns of the sleepers ``js`` that are not cached yet."""
         todo = np.array([j for j in js if j not in self._columns], dtype=np.int64)
+        n = self.n_points
         for s in range(0, len(todo), _CHUNK):
-            self._solve_chunk(todo[s : s + _CHUNK])
+            chunk = todo[s : s + _CHUNK]
+            ii = np.tile(np.arange(n), len(chunk))
+            jj = np.repeat(chunk, n)
+            dist, via, wake = self._solve_pairs(ii, jj)
+            for c, j in enumerate(chunk.tolist()):
+                sl = slice(c * n, (c + 1) * n)
+                self._columns[j] = _Column(dist[sl], via[sl], wake[sl])
 
-    def _sight(self, todo: IntArray) -> tuple[BoolArray, BoolArray, BoolArray]:
-        """Who sees each sleeper of ``todo`` in P: wakers (N, m), reflex vertices of F
-        (R, m), vertices of P other than the sleeper's own position (V, m)."""
+    def _solve_pairs(self, ii: IntArray, jj: IntArray) -> tuple[FloatArray, IntArray, FloatArray]:
+        """:meth:`_solve` for pairs of the oracle's own points."""
+        return self._solve(self.points, self.geodesic.to_reflex, ii, jj, ii == jj)
+
+    def _ensure_targets(self, js: IntArray) -> None:
+        """Build the sight regions of the sleepers ``js`` that are not cached yet."""
+        todo = np.array([j for j in js.tolist() if j not in self._targets], dtype=np.int64)
+        for s in range(0, len(todo), _CHUNK):
+            self._build_targets(todo[s : s + _CHUNK])
+
+    def _build_targets(self, todo: IntArray) -> None:
+        """The sight regions of a few sleepers, their sight tests done together."""
         P, F = self.domain_space, self.free_space
-        pts, n = self.points, self.n_points
-        g = self.geodesic.graph
+        g = visibility_graph(F)
+        rng = self._range
+        B = self.points[todo]
         R, m = len(g.nodes), len(todo)
-        # Waker-sleeper sight, each unordered pair once.
-        slot = np.full(n, -1, dtype=np.int64)
-        slot[todo] = np.arange(m)
-        wi, wj = (x.ravel() for x in np.meshgrid(np.arange(n), np.arange(m), indexing="ij"))
-        mirrored = (slot[wi] >= 0) & (wi > todo[wj])
-        need = (wi != todo[wj]) & ~mirrored
-        sees = np.ones((n, m), dtype=bool)
-        sees[wi[need], wj[need]] = segments_visible(P, pts[wi[need]], pts[todo[wj[need]]])
-        mi, mj = wi[mirrored], wj[mirrored]
-        sees[mi, mj] = sees[todo[mj], slot[mi]]
+        # Reflex vertices of F that see each sleeper within range.
+        ri, ci = (x.ravel() for x in np.meshgrid(np.arange(R), np.arange(m), indexing="ij"))
+        close = np.hypot(*(g.points[ri] - B[ci]).T) <= rng
+        ri, ci = ri[close], ci[close]
         rv = np.full(R, -1, dtype=np.int64) if F is not P else g.nodes
-        ri, rj = (x.ravel() for x in np.meshgrid(np.arange(R), np.arange(m), indexing="ij"))
-        rsees = segments_visible(P, g.points[ri], pts[todo[rj]], rv[ri], None).reshape(R, m)
+        rsees = np.zeros((R, m), dtype=bool)
+        rsees[ri, ci] = segments_visible(P, g.points[ri], B[ci], rv[ri], None)
+        # Vertices of P each sleeper sees within range (where its windows can start).
         nv = P.n_vertices
         vi, vj = (x.ravel() for x in np.meshgrid(np.arange(nv), np.arange(m), indexing="ij"))
-        k = np.flatnonzero(~np.all(P.vertices[vi] == pts[todo[vj]], axis=1))
-        vseen = np.zeros(nv * m, dtype=bool)
-        vseen[k] = segments_visible(P, pts[todo[vj[k]]], P.vertices[vi[k]], None, vi[k])
-        return sees, rsees, vseen.reshape(nv, m)
-
-    def _solve_chunk(self, todo: IntArray) -> None:
-        """The columns of a few sleepers, their candidates tested together.
-
-        First the straight leg from every waker that does not see its sleeper (capped by
-        the way to a reflex vertex that sees the sleeper), which bounds every waker's
-        distance; then the legs from the reflex vertices of F that can still beat some
-        waker's bound; then the best of the two per waker.
-        """
-        P, F = self.domain_space, self.free_space
-        pts, n = self.points, self.n_points
-        g = self.geodesic.graph
-        to_r = self.geodesic.to_reflex
-        R, m = len(g.nodes), len(todo)
-        sees, rsees, vseen = self._sight(todo)
-        sees[todo, np.arange(m)] = True
-        pieces = _Pieces.stack(
-            [
-                _window_pieces(P, F, _view(P, pts[j], vseen[:, c]))
-                for c, j in enumerate(todo.tolist())
-            ]
-        )
-        # Upper bound (N, m): the way to a reflex vertex of F that sees the sleeper.
-        ub = min_plus(to_r, np.where(rsees, 0.0, np.inf)) if R else np.full((n, m), np.inf)
-        # Straight legs from the wakers.
-        wa, wc = np.nonzero(~sees)
-        ha, hpa = _nearest_visible(
-            F, pts[wa], np.full(len(wa), -1, np.int64), wc, pieces, False, ub[wa, wc]
-        )
-        ub[wa, wc] = np.minimum(ub[wa, wc], ha)
-        # Legs from reflex vertices: h[r, c], from reflex vertex r into sleeper c's view.
-        h = np.where(rsees, 0.0, np.inf)
-        hp = np.where(rsees[..., None], g.points[:, None, :], np.nan)
-        rows_r, rows_c, caps = [], [], []
+        rel = P.vertices[vi] - B[vj]
+        k = np.flatnonzero(np.any(rel != 0, axis=1) & (np.hypot(*rel.T) <= rng))
+        flat = np.zeros(nv * m, dtype=bool)
+        flat[k] = segments_visible(P, B[vj[k]], P.vertices[vi[k]], None, vi[k])
+        vseen = flat.reshape(nv, m)
+        windows, cuts = [], []
         for c in range(m):
-            act = ~sees[:, c]
-            valid = pieces.valid[c]
-            if not (R and act.any() and valid.any()):
-                continue
-            Ta = to_r[act]
+            b = B[c]
+            origin, far, far_vertex = _window_rays(P, _view(P, b, vseen[:, c]))
+            wa, wb, va, vb = _range_clip(P, b, origin, far, far_vertex, rng)
+            if F is not P:
+                wa, wb = _clip_segments(F, wa, wb)
+                va = vb = np.full(len(wa), -1, dtype=np.int64)
+            windows.append((wa, wb, va, vb))
+            if math.isfinite(rng):
+                v = P.vertices[origin]
+                within = np.hypot(*(v - b).T) <= rng
+                cuts.append(_arc_cuts(P, F, b, rng, v[within], far[within]))
+        arcs = self._arcs(B, cuts) if cuts else None
+        no_arcs = (np.zeros(0), np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2)))
+        for c, j in enumerate(todo.tolist()):
+            self._targets[j] = _Target(
+                rsees[:, c], g.points, windows[c], arcs[c] if arcs is not None else no_arcs
+            )
+
+    def _arcs(
+        self, B: FloatArray, cuts: list[_ArcCuts]
+    ) -> list[tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
+        """The arcs of each sleeper's region from its circle's cuts (midpoints tested
+        together: in ``P``, seen from the sleeper in ``P``, in ``F``)."""
+        P, F = self.domain_space, self.free_space
+        owner = np.repeat(np.arange(len(cuts)), [len(c.mids) for c in cuts])
+        mids = np.concatenate([c.mids for c in cuts])
+        inside = shapely.intersects_xy(P.polygon, mids[:, 0], mids[:, 1])
+        idx = np.flatnonzero(inside)
+        inside[idx] = segments_visible(P, B[owner[idx]], mids[idx])
+        if F is not P:
+            idx = np.flatnonzero(inside)
+            inside[idx] = shapely.intersects_xy(F.polygon, mids[idx, 0], mids[idx, 1])
+        return [_arcs_from_cuts(c, inside[owner == k]) for k, c in enumerate(cuts)]
+
+    def _solve(
+        self, wpts: FloatArray, wto_r: FloatArray, wi: IntArray, jj: IntArray, same: BoolArray
+    ) -> tuple[FloatArray, IntArray, FloatArray]:
+        """GVD, last bend and wake point for the pairs (waker ``wi[k]``, sleeper ``jj[k]``).
+
+        Parameters
+        ----------
+        wpts : ndarray of shape (W, 2)
+            The wakers' positions.
+        wto_r : ndarray of shape (W, R)
+            Geodesic distance from each waker to each reflex vertex of ``F``.
+        wi, jj : ndarray of shape (P,), int
+            Waker (into ``wpts``) and sleeper (into ``points``) of each pair.
+        same : ndarray of shape (P,), bool
+            The waker stands on the sleeper.
+
+        Returns
+        -------
+        dist : ndarray of shape (P,)
+        via : ndarray of shape (P,), int64
+            ``_SEES``, ``_DIRECT``, ``_NONE``, or the reflex node of the last bend.
+        wake : ndarray of shape (P, 2)
+
+        Notes
+        -----
+        First the sight test of every pair within range; then, per sleeper, the straight
+        leg from every waker that does not see it, capped by the way to a reflex vertex
+        in the region, which bounds each pair; then the legs from the reflex vertices that
+        can still beat some pair's bound and are not cached yet; then the best per pair.
+        """
+        F = self.free_space
+        R = len(visibility_graph(F).nodes)
+        n = len(wi)
+        dist = np.full(n, np.inf)
+        via = np.full(n, _NONE, dtype=np.int64)
+        wake = np.full((n, 2), np.nan)
+        if not n:
+            return dist, via, wake
+        A, Bp = wpts[wi], self.points[jj]
+        seen = same.copy()
+        cand = np.flatnonzero(~same & (np.hypot(*(A - Bp).T) <= self._range))
+        if len(cand):
+            seen[cand] = segments_visible(self.domain_space, A[cand], Bp[cand])
+        dist[seen], via[seen], wake[seen] = 0.0, _SEES, A[seen]
+        todo = np.flatnonzero(~seen)
+        if not len(todo):
+            return dist, via, wake
+        order = todo[np.argsort(jj[todo], kind="stable")]
+        sleepers, starts = np.unique(jj[order], return_index=True)
+        self._ensure_targets(sleepers)
+        ends = np.append(starts[1:], len(order))
+        targets = [self._targets[int(j)] for j in sleepers.tolist()]
+        reg = _Regions.stack(targets, self.points[sleepers], self._range)
+        grp = np.repeat(np.arange(len(sleepers)), ends - starts)
+        rows = [wto_r[wi[order[s:e]]] for s, e in zip(starts, ends, strict=True)]
+        # Upper bounds: the way to a reflex vertex in the region.
+        ub = np.full(len(order), np.inf)
+        for t, T, s, e in zip(targets, rows, starts, ends, strict=True):
+            if t.rsees.any():
+                ub[s:e] = T[:, t.rsees].min(axis=1)
+        ha, hpa = _nearest_visible(F, A[order], np.full(len(order), -1), grp, reg, False, ub)
+        ub = np.minimum(ub, ha)
+        if R:
+            self._reflex_legs(targets, rows, starts, ends, ub, reg)
+        for t, T, s, e in zip(targets, rows, starts, ends, strict=True):
+            idx = order[s:e]
+            d, v, w = ha[s:e], np.full(e - s, _DIRECT, dtype=np.int64), hpa[s:e]
+            useful = np.flatnonzero(np.isfinite(t.h))
+            if len(useful):
+                tot = T[:, useful] + t.h[useful][None, :]
+                k = np.argmin(tot, axis=1)
+                best = tot[np.arange(e - s), k]
+                bend = best <= d
+                d = np.where(bend, best, d)
+                v = np.where(bend, useful[k], v)
+                w = np.where(bend[:, None], t.hp[useful[k]], w)
+            reach = np.isfinite(d)
+            dist[idx[reach]], via[idx[reach]], wake[idx[reach]] = d[reach], v[reach], w[reach]
+        return dist, via, wake
+
+    def _reflex_legs(
+        self,
+        targets: list[_Target],
+        rows: list[FloatArray],
+        starts: IntArray,
+        ends: IntArray,
+        ub: FloatArray,
+        reg: _Regions,
+    ) -> None:
+        """Fill the targets' leg caches where some pair's bound ``ub`` needs them."""
+        g = visibility_graph(self.free_space)
+        rr, rg, caps = [], [], []
+        for gi, (t, T, s, e) in enumerate(zip(targets, rows, starts, ends, strict=True)):
             # A reflex vertex helps only if some waker gets there with slack to spare.
             with np.errstate(invalid="ignore"):
-                slack = np.where(np.isfinite(Ta), ub[act, c][:, None] - Ta, -np.inf)
+                slack = np.where(np.isfinite(T), ub[s:e, None] - T, -np.inf)
             cap = slack.max(axis=0)
-            cand = np.flatnonzero(~rsees[:, c] & (cap > 0))
-            if not len(cand):
+            need = np.flatnonzero(~t.rsees & (cap > t.done))
+            if not len(need):
                 continue
-            lb = _segment_distance(g.points[cand], pieces.a[c, valid], pieces.b[c, valid])
-            cand = cand[lb.min(axis=1) < cap[cand]]
-            rows_r.append(cand)
-            rows_c.append(np.full(len(cand), c, dtype=np.int64))
-            caps.append(cap[cand])
-        if rows_r:
-            rr, rc = np.concatenate(rows_r), np.concatenate(rows_c)
-            h[rr, rc], hp[rr, rc] = _nearest_visible(
-                F, g.points[rr], g.nodes[rr], rc, pieces, True, np.concatenate(caps)
-            )
-        for c, j in enumerate(todo.tolist()):
-            dist = np.full(n, np.inf)
-            via = np.full(n, _NONE, dtype=np.int64)
-            wake = np.full((n, 2), np.nan)
-            # Best detour via a reflex vertex (only those with a finite leg matter).
-            useful = np.flatnonzero(np.isfinite(h[:, c]))
-            if len(useful):
-                tot = to_r[:, useful] + h[useful, c][None, :]
-                k = np.argmin(tot, axis=1)
-                dist = tot[np.arange(n), k]
-                reach = np.isfinite(dist)
-                via[reach] = useful[k[reach]]
-                wake[reach] = hp[useful[k[reach]], c]
-            sel = wc == c
-            a, la, pa = wa[sel], ha[sel], hpa[sel]
-            better = la < dist[a]
-            a, la, pa = a[better], la[better], pa[better]
-            dist[a], via[a], wake[a] = la, _DIRECT, pa
-            s = sees[:, c]
-            dist[s], via[s], wake[s] = 0.0, _SEES, pts[s]
-            self._columns[j] = _Column(dist, via, wake)
+            lb = _region_distance(g.points[need], t, reg.centre[gi], reg.radius)
+            useless = lb >= cap[need]
+            t.done[need[useless]] = cap[need[useless]]
+            need = need[~useless]
+            rr.append(need)
+            rg.append(np.full(len(need), gi, dtype=np.int64))
+            caps.append(cap[need])
+        if not rr:
+            return
+        r_, g_, c_ = np.concatenate(rr), np.concatenate(rg), np.concatenate(caps)
+        if not len(r_):
+            return
+        h, hp = _nearest_visible(self.free_space, g.points[r_], g.nodes[r_], g_, reg, True, c_)
+        found = np.isfinite(h)
+        for gi in np.unique(g_).tolist():
+            sel = g_ == gi
+            t, r, f = targets[gi], r_[sel], found[sel]
+            t.h[r[f]], t.hp[r[f]], t.done[r[f]] = h[sel][f], hp[sel][f], np.inf
+            t.done[r[~f]] = c_[sel][~f]
 
 
-def gvd(domain: Domain, radius: float, a: ArrayLike, b: ArrayLike) -> float:
+def gvd(
+    domain: Domain, radius: float, a: ArrayLike, b: ArrayLike, sight_range: float | None = None
+) -> float:
     """Geodesic visibility distance from waker ``a`` to sleeper ``b``.
 
     Parameters
@@ -940,22 +1399,29 @@ def gvd(domain: Domain, radius: float, a: ArrayLike, b: ArrayLike) -> float:
         Robot radius; the path runs in ``domain.free_space(radius)``.
     a, b : array_like of shape (2,)
         Points of the free space.
+    sight_range : float, optional
+        Sight reaches this far (None: unlimited).
 
     Returns
     -------
     float
-        0 when ``a`` sees ``b`` in the domain, ``inf`` when no reachable point sees it.
+        0 when ``a`` sees ``b`` in the domain (within range), ``inf`` when no reachable
+        point sees it.
     """
     vo = VisibilityOracle(
         domain.free_space(radius),
         np.array([a, b], dtype=np.float64),
         domain_space=domain.free_space(0.0),
+        sight_range=sight_range,
     )
-    return float(vo.column(1)[0])
+    return float(vo.pair_distances([0], [1])[0])
 
 
-def gvd_path(domain: Domain, radius: float, a: ArrayLike, b: ArrayLike) -> FloatArray:
-    """A shortest path in the free space from ``a`` to a point that sees ``b``.
+def gvd_path(
+    domain: Domain, radius: float, a: ArrayLike, b: ArrayLike, sight_range: float | None = None
+) -> FloatArray:
+    """A shortest path in the free space from ``a`` to a point that sees ``b`` (within
+    ``sight_range``, None: unlimited).
 
     Returns
     -------
@@ -971,5 +1437,6 @@ def gvd_path(domain: Domain, radius: float, a: ArrayLike, b: ArrayLike) -> Float
         domain.free_space(radius),
         np.array([a, b], dtype=np.float64),
         domain_space=domain.free_space(0.0),
+        sight_range=sight_range,
     )
     return vo.path(0, 1)

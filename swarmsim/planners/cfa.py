@@ -116,7 +116,8 @@ def cfa(
     built = cfa_spanner(instance, steiner, spanner)
     n = instance.n_robots
     pts, edges = built.points, built.edges
-    legs = EdgeLegs(instance.domain, instance.radius, pts, instance.awake, metric, edges)
+    sight = instance.sight_range if metric == "visibility" else None
+    legs = EdgeLegs(instance.domain, instance.radius, pts, instance.awake, metric, edges, sight)
     routes = cfa_routes(legs, instance.speed, instance.awake, n, return_home)
     stats = {
         "spanner": spanner,
@@ -139,6 +140,7 @@ def cfa(
         speed=instance.speed,
         routes=routes,
         info={"cfa": stats},
+        sight_range=sight,
     )
 
 
@@ -225,11 +227,17 @@ class EdgeLegs:
     """Neighbour lists and legs along spanner edges, plus geodesic links between components.
 
     A spanner edge is a visible segment of ``F``: its geodesic leg is the straight segment
-    ending ``2r`` short of the target, and under the visibility metric the target is in
-    sight from the start (the leg has no length).  When the spanner does not connect every
+    ending ``2r`` short of the target.  Under the visibility metric the target is in sight
+    from the start, so with unlimited sight the leg has no length; with a sight range ``R``
+    the leg is the straight segment ending ``R`` short of the target (no leg when the edge
+    is at most ``R`` long), which is exactly the ranged GVD of the pair: every point within
+    ``R`` of the target is at least ``|e| - R`` from the start, and the segment's point at
+    that distance sees the target along the edge.  When the spanner does not connect every
     robot to an awake one (too few Steiner robots, or none), each cut-off component is
     joined to the reached part by its shortest link in the metric (Prim's rule), a leg that
-    follows the exact shortest path; the number of links is reported.
+    follows the exact shortest path; the number of links is reported.  Under the visibility
+    metric only the links' candidates are computed (from every point to the cut-off ones),
+    never the whole matrix.
     """
 
     def __init__(
@@ -240,17 +248,23 @@ class EdgeLegs:
         awake: tuple[int, ...],
         metric: str,
         edges: NDArray[np.int64],
+        sight_range: float | None = None,
     ) -> None:
         self.domain = domain
         self.radius = float(radius)
         self.pts = pts
         self.awake = tuple(awake)
         self.metric = metric
-        self.stop = 2.0 * self.radius
+        self.sight_range = sight_range if metric == "visibility" else None
+        # How far short of its target a leg along an edge stops.
+        if metric == "geodesic":
+            self.stop = 2.0 * self.radius
+        else:
+            self.stop = math.inf if sight_range is None else float(sight_range)
         self._metric: Metric | None = None
         n = len(pts)
         d = pts[edges[:, 1]] - pts[edges[:, 0]]
-        if metric == "geodesic":
+        if math.isfinite(self.stop):
             w = np.maximum(np.hypot(d[:, 0], d[:, 1]) - self.stop, 0.0)
         else:
             w = np.zeros(len(edges))
@@ -265,7 +279,9 @@ class EdgeLegs:
 
     def _full_metric(self) -> Metric:
         if self._metric is None:
-            self._metric = make_metric(self.domain, self.radius, self.pts, self.metric)
+            self._metric = make_metric(
+                self.domain, self.radius, self.pts, self.metric, self.sight_range
+            )
         return self._metric
 
     def _link_components(self, edges: NDArray[np.int64]) -> None:
@@ -275,18 +291,31 @@ class EdgeLegs:
         reached = np.isin(label, label[list(self.awake)])
         if reached.all():
             return
-        D = self._full_metric().matrix()
+        m = self._full_metric()
+        if self.metric == "geodesic":
+            D = m.matrix()
+            cols = np.arange(n)
+        else:
+            # Links only ever go to the points cut off now: their columns suffice.
+            cols = np.flatnonzero(~reached)
+            ii, jj = np.repeat(np.arange(n), len(cols)), np.tile(cols, n)
+            D = m.pairs(ii, jj).reshape(n, len(cols))
         while not reached.all():
-            sub = np.where(reached[:, None] & ~reached[None, :], D, np.inf)
+            sub = np.where(reached[:, None] & ~reached[cols][None, :], D, np.inf)
             flat = int(np.argmin(sub))
-            a, b = divmod(flat, n)
-            if not np.isfinite(sub[a, b]):
+            a, c = divmod(flat, len(cols))
+            b = int(cols[c])
+            if not np.isfinite(sub[a, c]):
                 break  # the rest is unreachable; reported by the schedule
-            m = self._full_metric()
             self.links[(a, b)] = m.leg(a, b)
             self.links[(b, a)] = m.leg(b, a)
-            self.neighbours[a].append((float(D[a, b]), b))
-            self.neighbours[b].append((float(D[b, a]), a))
+            ab = float(D[a, c])
+            if self.metric == "geodesic":
+                ba = float(D[b, a])
+            else:
+                ba = float(m.pairs([b], [a])[0])
+            self.neighbours[a].append((ab, b))
+            self.neighbours[b].append((ba, a))
             reached |= label == label[b]
 
     def leg(self, a: int, b: int) -> NDArray[np.float64]:
@@ -295,7 +324,7 @@ class EdgeLegs:
         if link is not None:
             return link
         p, q = self.pts[a], self.pts[b]
-        if self.metric != "geodesic":
+        if not math.isfinite(self.stop):
             return p[None, :].copy()
         gap = float(np.hypot(*(q - p)))
         if gap <= self.stop:

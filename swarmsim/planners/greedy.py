@@ -32,7 +32,7 @@ def greedy(instance: Instance, metric: str = "geodesic") -> Schedule:
     """Greedy nearest-unclaimed-sleeper schedule (baseline heuristic, no guarantee)."""
     pts = instance.positions
     n = instance.n_robots
-    m = make_metric(instance.domain, instance.radius, pts, metric)
+    m = make_metric(instance.domain, instance.radius, pts, metric, instance.sight_range)
     D = np.array(m.matrix(), dtype=np.float64)
     claimed = np.zeros(n, dtype=bool)
     claimed[list(instance.awake)] = True

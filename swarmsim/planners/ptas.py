@@ -402,7 +402,9 @@ class _RepTree:
         deputies = roles.deputy[roles.deputy >= 0].tolist()
         key = list(dict.fromkeys([*roots, *reps, *deputies]))
         kix = {rb: i for i, rb in enumerate(key)}
-        km = make_metric(instance.domain, instance.radius, instance.positions[key], metric)
+        km = make_metric(
+            instance.domain, instance.radius, instance.positions[key], metric, instance.sight_range
+        )
         s = len(reps)
         fallback: str | None = None
         t0 = time.perf_counter()
@@ -618,7 +620,9 @@ def _pixel_cfa(
     awake = tuple(range(len(sources)))
     sp = build_spanner(instance.free_space, pts, kind=spanner, vertex_index=np.full(len(group), -1))
     edges = np.asarray(sp.edges, dtype=np.int64).reshape(-1, 2)
-    legs = EdgeLegs(instance.domain, instance.radius, pts, awake, metric, edges)
+    legs = EdgeLegs(
+        instance.domain, instance.radius, pts, awake, metric, edges, instance.sight_range
+    )
     routes = cfa_routes(legs, instance.speed, awake, len(group), return_home)
     return [
         Route(

@@ -50,6 +50,7 @@ _ROBOT_KEYS = (
     "awake",
     "radius",
     "speed",
+    "sight_range",
 )
 _GENERATOR_KEYS = ("placement", "seed", "clusters", "spacing")
 _SCENARIO_KEYS = ("name", "description")
@@ -307,6 +308,7 @@ class _RobotSpec:
     awake: tuple[int, ...]
     radius: float
     speed: float
+    sight_range: float | None
     generator: Generator | None
 
 
@@ -323,13 +325,23 @@ def _parse_robots(table: dict[str, Any], path: str | None) -> _RobotSpec:
         raise ScenarioError(
             f"must be > 0, got {_show(table['speed'])}", path=path, field="robots.speed"
         )
+    sight_range = None
+    if "sight_range" in table:
+        sight_range = _number(table["sight_range"], path, "robots.sight_range")
+        if sight_range <= 0:
+            raise ScenarioError(
+                "must be > 0 (leave it out for unlimited sight), "
+                f"got {_show(table['sight_range'])}",
+                path=path,
+                field="robots.sight_range",
+            )
     awake = _parse_awake(table.get("awake", [0]), path)
     generator = _parse_generator(table, radius, path)
     if generator is None and not positions:
         raise ScenarioError(
             "no robots; give positions = [[x, y], ...] or count = N", path=path, field="robots"
         )
-    return _RobotSpec(positions, awake, radius, speed, generator)
+    return _RobotSpec(positions, awake, radius, speed, sight_range, generator)
 
 
 def _parse_awake(value: Any, path: str | None) -> tuple[int, ...]:
@@ -436,7 +448,14 @@ def _make_instance(
     n_explicit: int,
 ) -> Instance:
     try:
-        return Instance(domain, positions, awake=awake, radius=spec.radius, speed=spec.speed)
+        return Instance(
+            domain,
+            positions,
+            awake=awake,
+            radius=spec.radius,
+            speed=spec.speed,
+            sight_range=spec.sight_range,
+        )
     except UnreachableError as exc:
         robots = exc.robots
         name = "robots.positions"
@@ -455,7 +474,7 @@ def _instance_field(message: str, n_explicit: int) -> str:
     if m:
         i = int(m.groups()[-1])
         return f"robots.positions[{i}]" if i < n_explicit else "robots.count"
-    for key in ("awake", "radius", "speed"):
+    for key in ("awake", "radius", "speed", "sight_range"):
         if message.startswith(key):
             return f"robots.{key}"
     return "robots"

@@ -141,6 +141,7 @@ def scenario_to_toml(scenario: Scenario) -> str:
         f"awake = [{', '.join(map(str, inst.awake))}]",
         f"radius = {_toml_float(inst.radius)}",
         f"speed = {_toml_float(inst.speed)}",
+        *([] if inst.sight_range is None else [f"sight_range = {_toml_float(inst.sight_range)}"]),
     ]
     for key in SETTINGS_TABLES:
         table = getattr(scenario, key)

@@ -103,6 +103,30 @@ def _prepare(
     return instance, schedule, r_sim, False
 
 
+def _with_sight(
+    instance: Instance, schedule: Schedule, asked: SimulationSettings
+) -> tuple[Instance, Schedule, bool]:
+    """The instance with the asked sight range, and a visibility plan made for it (the
+    schedule re-planned with the same planner and options when it was made for another)."""
+    if asked.sight_range is not None and asked.sight_range != instance.sight_range:
+        instance = instance.replace(sight_range=asked.sight_range)
+    if schedule.metric != "visibility" or schedule.sight_range == instance.sight_range:
+        return instance, schedule, False
+    if instance.radius == 0 and schedule.radius == 0:
+        return instance, schedule, False  # _prepare re-plans it for discs, with this range
+    from swarmsim.planners import plan
+
+    opts = dict(schedule.info.get("options", {}))
+    log.info("re-planning %s/visibility for sight range %s", schedule.planner, instance.sight_range)
+    try:
+        sched = plan(instance, method=schedule.planner, metric="visibility", **opts)
+    except SwarmsimError as exc:
+        raise SimulationError(
+            f"sight range {instance.sight_range}: cannot re-plan the schedule for it: {exc}"
+        ) from None
+    return instance, sched, True
+
+
 def simulate(instance: Instance, schedule: Schedule, **settings: Any) -> Recording:
     """Execute a schedule in a pymunk world and record what happens.
 
@@ -153,7 +177,9 @@ def prepare(
         The schedule does not belong to the instance.
     """
     asked = SimulationSettings.from_layers(settings, overrides)
+    instance, schedule, sight_replanned = _with_sight(instance, schedule, asked)
     inst, sched, r_sim, replanned = _prepare(instance, schedule, asked)
+    replanned = replanned or sight_replanned
     verify(sched, inst)
     v = inst.speed
     diag = inst.domain.diagonal
@@ -184,6 +210,7 @@ def prepare(
             "planned_radius": sched.radius,
             "replanned": replanned,
             "path_tolerance": _PATH_TOL * r_sim,
+            "sight_range": inst.sight_range,
         }
     )
     return Simulation(inst, sched, run)
@@ -240,8 +267,8 @@ class Simulation:
         tol = 1e-9 * inst.domain.diagonal
         self.routes = Routes(sched, tol=max(tol, 1e-6 * self.r))
         kind = _resolved(settings.trigger, "trigger")
-        self.trigger = Trigger(kind, inst.domain, robots, self.r, self.world)
-        events = event_points(kind, self.routes, sched, inst.domain, self.r)
+        self.trigger = Trigger(kind, inst.domain, robots, self.r, self.world, inst.sight_range)
+        events = event_points(kind, self.routes, sched, inst.domain, self.r, inst.sight_range)
         self.ctrl = Controller(
             self.routes,
             events,

@@ -37,7 +37,7 @@ TRIGGERS = ("none", "contact", "sight")
 # The ones a setting may name.
 _WAKE_TRIGGERS = TRIGGERS[1:]
 # Numeric settings that must be finite and > 0 (when given: None means derived).
-_POSITIVE = ("dt", "frame_rate", "time_limit", "radius", "stuck_time")
+_POSITIVE = ("dt", "frame_rate", "time_limit", "radius", "stuck_time", "sight_range")
 
 
 def _check_number(name: str, value: Any, *, positive: bool = True, integer: bool = False) -> Any:
@@ -102,6 +102,10 @@ class SimulationSettings:
     finish_routes : bool
         Run on after everyone is awake until every route is finished (robots walk back
         home).  Default False: the run ends at the last wake.
+    sight_range : float or None
+        How far robots see (the sight trigger, and the visibility metric of the plan): a
+        visibility plan made for another range is re-planned for this one (same planner,
+        metric and options).  None: the instance's ``sight_range``.
 
     Raises
     ------
@@ -121,6 +125,7 @@ class SimulationSettings:
     catch_up: float = 0.25
     iterations: int = 10
     finish_routes: bool = False
+    sight_range: float | None = None
 
     # Whether a radius of 0 is valid (a recording of point robots drawn as points).
     _ZERO_RADIUS: ClassVar[bool] = False
@@ -196,8 +201,12 @@ class SimulationSettings:
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
-        """The settings as a JSON-able dict, keys in field order."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        """The settings as a JSON-able dict, keys in field order; ``sight_range`` only when
+        set (unlimited sight leaves the dict as it was before ranges existed)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        if out["sight_range"] is None:
+            del out["sight_range"]
+        return out
 
     def get(self, name: str, default: Any = None) -> Any:
         """One setting by name (``default`` if unknown or None).

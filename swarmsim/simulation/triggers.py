@@ -4,16 +4,18 @@
   touches are reported by the world's collision handler; the plan's wake point (centres
   exactly ``2r`` apart, discs touching) is tested by distance, within a slack of ``1e-3 r``.
 - ``sight``: an awake robot wakes its *current* target as soon as the segment between their
-  centres is clear of walls (robots never block sight): ``segment_query_first`` against the
-  walls only, or, at the plan's own event point, shapely's exact ``covers`` on the closed
-  domain widened by a rounding tolerance (a sight line through a reflex vertex, which is
-  where the geodesic visibility distance puts wake points, grazes that vertex).
+  centres is clear of walls (robots never block sight) and, with a sight range, at most
+  that long: ``segment_query_first`` against the walls only, or, at the plan's own event
+  point, shapely's exact ``covers`` on the closed domain widened by a rounding tolerance (a
+  sight line through a reflex vertex, which is where the geodesic visibility distance puts
+  wake points, grazes that vertex); the range is tested with the same tolerance.
 
 :func:`event_points` finds, for every wake leg, the arc length along the leg at which the
 plan says its trigger fires: the leg's end for contact (when the end touches the target),
-and for sight the first point of the leg from which the target is seen -- the leg's end for
-visibility plans (a shortest path to the visibility region first meets it at its end), and
-an earlier point for geodesic plans (from the target's visibility polygon).
+and for sight the first point of the leg from which the target is seen (within range) -- the
+leg's end for visibility plans (a shortest path to the sight region first meets it at its
+end), and an earlier point for geodesic plans (from the target's visibility polygon and the
+range circle).
 """
 
 from __future__ import annotations
@@ -55,10 +57,18 @@ class Trigger:
     radius : float
         Simulated disc radius.
     world : World
+    sight_range : float or None
+        How far sight reaches (None: unlimited).
     """
 
     def __init__(
-        self, kind: str, domain: Domain, robots: NDArray[np.float64], radius: float, world: World
+        self,
+        kind: str,
+        domain: Domain,
+        robots: NDArray[np.float64],
+        radius: float,
+        world: World,
+        sight_range: float | None = None,
     ) -> None:
         self.kind = kind
         self.code = TRIGGER_CODES[kind]
@@ -70,6 +80,7 @@ class Trigger:
         widened = domain.polygon.buffer(self.tol)
         shapely.prepare(widened)
         self._sight_area = widened
+        self.sight_reach = math.inf if sight_range is None else sight_range + self.tol
 
     def holds(self, point: NDArray[np.float64], target: int, planned: bool) -> bool:
         """Whether a robot at ``point`` wakes ``target``.
@@ -78,8 +89,11 @@ class Trigger:
         predicate; otherwise it is a measured position, tested as the physics sees it.
         """
         q = self.robots[target]
+        gap = math.hypot(point[0] - q[0], point[1] - q[1])
         if self.kind == "contact":
-            return bool(math.hypot(point[0] - q[0], point[1] - q[1]) <= self.reach)
+            return bool(gap <= self.reach)
+        if gap > self.sight_reach:
+            return False
         if planned:
             if point[0] == q[0] and point[1] == q[1]:
                 return True
@@ -93,6 +107,7 @@ def event_points(
     schedule: Schedule,
     domain: Domain,
     radius: float,
+    sight_range: float | None = None,
 ) -> NDArray[np.float64]:
     """Arc length (along its owner's route) of each leg's trigger event; NaN for none.
 
@@ -104,6 +119,8 @@ def event_points(
     domain : Domain
     radius : float
         Simulated disc radius.
+    sight_range : float or None
+        How far sight reaches (None: unlimited).
 
     Returns
     -------
@@ -141,6 +158,8 @@ def event_points(
     end_sees = shapely.covers(area, shapely.linestrings(np.stack([ends, targets], axis=1)))
     same = np.all(ends == targets, axis=1)
     end_sees |= same
+    reach = math.inf if sight_range is None else sight_range + tol
+    end_sees &= np.hypot(*(ends - targets).T) <= reach
     vis_cache: dict[int, shapely.Geometry | None] = {}
     for n, k in enumerate(legs.tolist()):
         s0, s1 = float(routes.leg_s0[k]), float(routes.leg_s1[k])
@@ -149,7 +168,7 @@ def event_points(
             out[k] = s1 if end_sees[n] else math.nan
             continue
         j = int(routes.leg_target[k])
-        first = _first_visible(path, robots[j], domain, area, vis_cache, j)
+        first = _first_visible(path, robots[j], domain, area, vis_cache, j, reach)
         if first is None:
             out[k] = s1 if end_sees[n] else math.nan
         else:
@@ -169,9 +188,14 @@ def _first_visible(
     area: shapely.Geometry,
     cache: dict[int, shapely.Geometry | None],
     j: int,
+    reach: float = math.inf,
 ) -> float | None:
-    """Arc length of the first point of ``path`` that sees ``target``, or None."""
+    """Arc length of the first point of ``path`` that sees ``target`` within ``reach``, or
+    None."""
     line = LineString(path)
+    if math.isfinite(reach):
+        # The part of the path inside the range disc first; sight is tested on it below.
+        return _first_visible_within(path, target, domain, area, cache, j, reach)
     if area.covers(LineString([path[0], target])):
         return 0.0
     if j not in cache:
@@ -199,3 +223,35 @@ def _first_visible(
     if not seen.any():
         return None
     return float(s[int(np.argmax(seen))])
+
+
+def _first_visible_within(
+    path: NDArray[np.float64],
+    target: NDArray[np.float64],
+    domain: Domain,
+    area: shapely.Geometry,
+    cache: dict[int, shapely.Geometry | None],
+    j: int,
+    reach: float,
+) -> float | None:
+    """:func:`_first_visible` restricted to the points of ``path`` within ``reach`` of
+    ``target``: the path is cut where it crosses the range circle (exactly, segment by
+    segment), and its parts inside are searched in order."""
+    start = 0.0
+    for k in range(len(path) - 1):
+        p, q = path[k], path[k + 1]
+        d = q - p
+        length = float(np.hypot(*d))
+        f = p - target
+        a, b, c = float(d @ d), float(f @ d), float(f @ f) - reach * reach
+        disc = b * b - a * c
+        if a > 0 and disc >= 0:
+            root = math.sqrt(disc)
+            t0, t1 = max((-b - root) / a, 0.0), min((-b + root) / a, 1.0)
+            if t0 <= t1:
+                piece = np.array([p + t0 * d, p + t1 * d])
+                first = _first_visible(piece, target, domain, area, cache, j)
+                if first is not None:
+                    return start + t0 * length + first
+        start += length
+    return None
