@@ -15,6 +15,7 @@ A :class:`Metric` answers distances for whole matrices or selected pairs, and gi
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Literal, Protocol
 
@@ -107,8 +108,11 @@ class SightMetric:
     ``sight_range`` (None: unlimited).
 
     ``pairs`` builds only the sight regions of the sleepers asked for and only the asked
-    pairs' legs (:meth:`~swarmsim.geometry.gvd.VisibilityOracle.pair_distances`); ``matrix``
-    computes every column.
+    pairs' legs (:meth:`~swarmsim.geometry.gvd.VisibilityOracle.pair_distances`), the
+    matrix's entries bit for bit; ``matrix`` computes every column.  :attr:`stop` is the
+    sight range (``inf`` for unlimited sight): every distance is at least the Euclidean one
+    less it, as for :class:`ContactMetric` with its contact distance, so Euclidean
+    candidate balls decide nearest-neighbour queries under a range too.
     """
 
     name = "visibility"
@@ -129,12 +133,24 @@ class SightMetric:
             sight_range=sight_range,
         )
         self.points = np.asarray(self.oracle.points)
+        #: ``d(i, j) >= |p_i p_j| - stop`` for every pair: the sight range, or ``inf``.
+        self.stop = math.inf if sight_range is None else float(sight_range)
 
     def matrix(self) -> NDArray[np.float64]:
         return np.asarray(self.oracle.distances)
 
     def pairs(self, i: ArrayLike, j: ArrayLike) -> NDArray[np.float64]:
         return self.oracle.pair_distances(i, j)
+
+    def entries(self, i: ArrayLike, j: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Entries ``[i, j]`` of :meth:`matrix`, bit for bit, without the matrix, and
+        whether :meth:`leg` ``(i, j)`` is :meth:`straight_leg` ``(i, j)`` (no bend), (P,)
+        each."""
+        return self.oracle.pair_entries(i, j)
+
+    def straight_leg(self, i: int, j: int) -> NDArray[np.float64]:
+        """:meth:`leg` ``(i, j)`` where :meth:`entries` says ``straight``."""
+        return self.leg(i, j)
 
     def leg(self, i: int, j: int) -> NDArray[np.float64]:
         return np.asarray(self.oracle.path(i, j))

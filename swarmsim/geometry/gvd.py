@@ -1079,17 +1079,24 @@ class VisibilityOracle:
         pairs' legs are looked for (columns already computed are reused): the
         counterpart of :meth:`swarmsim.geometry.geodesic.GeodesicOracle.pair_distances`.
         """
+        return self.pair_entries(i, j)[0]
+
+    def pair_entries(self, i: ArrayLike, j: ArrayLike) -> tuple[FloatArray, BoolArray]:
+        """:meth:`pair_distances`, and whether each pair's shortest path has no bend (it is
+        a point or one segment), shape (P,) each."""
         ii = np.asarray(i, dtype=np.int64).ravel()
         jj = np.asarray(j, dtype=np.int64).ravel()
-        out = np.empty(len(ii))
+        dist = np.empty(len(ii))
+        via = np.empty(len(ii), dtype=np.int64)
         known = np.array([int(c) in self._columns for c in jj.tolist()], dtype=bool)
         for c in np.unique(jj[known]).tolist():
             sel = known & (jj == c)
-            out[sel] = self._columns[c].dist[ii[sel]]
+            dist[sel] = self._columns[c].dist[ii[sel]]
+            via[sel] = self._columns[c].via[ii[sel]]
         rest = np.flatnonzero(~known)
         if len(rest):
-            out[rest], _, _ = self._solve_pairs(ii[rest], jj[rest])
-        return out
+            dist[rest], via[rest], _ = self._solve_pairs(ii[rest], jj[rest])
+        return dist, (via == _SEES) | (via == _DIRECT)
 
     def wake_point(self, i: int, j: int) -> FloatArray:
         """Where point ``i`` first sees point ``j`` along its shortest path, shape (2,).

@@ -42,9 +42,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
+from swarmsim.geometry.gvd import VisibilityOracle
 from swarmsim.geometry.visibility import segments_visible
 from swarmsim.instance import Instance
-from swarmsim.metrics import make_metric
+from swarmsim.metrics import Metric, SightMetric, make_metric
 
 __all__ = ["RELAY_MAX_ROBOTS", "lower_bounds"]
 
@@ -57,7 +58,11 @@ _BATCH = 256
 
 
 def lower_bounds(
-    instance: Instance, metric: str, robots: ArrayLike | None = None
+    instance: Instance,
+    metric: str,
+    robots: ArrayLike | None = None,
+    *,
+    oracle: Metric | None = None,
 ) -> dict[str, float]:
     """Lower bounds on the makespan of ``instance`` under ``metric``.
 
@@ -69,6 +74,10 @@ def lower_bounds(
         All robots of the schedule (scenario robots first, then Steiner robots); the
         doubling bound uses their spacing, and under the visibility metric the Steiner
         robots relay sight. Default: the scenario robots.
+    oracle : Metric, optional
+        The planner's metric, over points whose first ``N`` are the instance's robots (for
+        visibility: over ``robots``); only distances from the awake robots to sleepers are
+        asked of it, never a matrix.  Default: one built here.
 
     Returns
     -------
@@ -79,12 +88,19 @@ def lower_bounds(
     """
     pts = instance.positions if robots is None else np.asarray(robots, dtype=np.float64)
     if metric == "visibility":
-        return _sight_bounds(instance, pts)
+        own = None
+        if (
+            isinstance(oracle, SightMetric)
+            and oracle.sight_range == instance.sight_range
+            and np.array_equal(oracle.points, pts)
+        ):
+            own = oracle.oracle
+        return _sight_bounds(instance, pts, own)
     n, k, v = instance.n_robots, len(instance.awake), instance.speed
     sleepers = instance.sleeping
     if not len(sleepers):
         return {"farthest": 0.0, "doubling": 0.0, "best": 0.0}
-    m = make_metric(instance.domain, instance.radius, instance.positions, metric)
+    m = oracle or make_metric(instance.domain, instance.radius, instance.positions, metric)
     aw = np.repeat(np.asarray(instance.awake), len(sleepers))
     sl = np.tile(sleepers, k)
     reach = m.pairs(aw, sl).reshape(k, len(sleepers)).min(axis=0) / v
@@ -97,8 +113,11 @@ def lower_bounds(
     return {"farthest": farthest, "doubling": doubling, "best": max(farthest, doubling)}
 
 
-def _sight_bounds(instance: Instance, pts: NDArray[np.float64]) -> dict[str, float]:
-    """*first_wake* and (with a range) *relay* over the robots ``pts`` (module docstring)."""
+def _sight_bounds(
+    instance: Instance, pts: NDArray[np.float64], vo: VisibilityOracle | None = None
+) -> dict[str, float]:
+    """*first_wake* and (with a range) *relay* over the robots ``pts`` (module docstring);
+    ``vo``: a visibility oracle over ``pts`` to reuse."""
     n, v, R = instance.n_robots, instance.speed, instance.sight_range
     awake = np.asarray(instance.awake, dtype=np.int64)
     asleep = np.ones(len(pts), dtype=bool)
@@ -109,7 +128,7 @@ def _sight_bounds(instance: Instance, pts: NDArray[np.float64]) -> dict[str, flo
         if R is not None:
             out["relay"] = 0.0
         return out
-    first = _first_wakes(instance, pts, np.flatnonzero(asleep))
+    first = _first_wakes(instance, pts, np.flatnonzero(asleep), vo)
     out = {"first_wake": float(first.min()) / v}
     if R is not None:
         if len(pts) <= RELAY_MAX_ROBOTS:
@@ -121,7 +140,10 @@ def _sight_bounds(instance: Instance, pts: NDArray[np.float64]) -> dict[str, flo
 
 
 def _first_wakes(
-    instance: Instance, pts: NDArray[np.float64], sleepers: NDArray[np.int64]
+    instance: Instance,
+    pts: NDArray[np.float64],
+    sleepers: NDArray[np.int64],
+    vo: VisibilityOracle | None = None,
 ) -> NDArray[np.float64]:
     """For each awake robot, the smallest GVD (with range) to any of ``sleepers``, (k,).
 
@@ -129,12 +151,9 @@ def _first_wakes(
     batches by increasing Euclidean lower bound ``|a j| - R`` and the exact GVD computed
     until no remaining sleeper can be nearer.
     """
-    from swarmsim.geometry.gvd import VisibilityOracle
-
     dom, R = instance.domain, instance.sight_range
     rng = math.inf if R is None else R
     P = dom.free_space(0.0)
-    vo: VisibilityOracle | None = None
     out = np.full(len(instance.awake), np.inf)
     for k, a in enumerate(instance.awake):
         pa = pts[a]
@@ -166,28 +185,38 @@ def _relay(
 ) -> float:
     """Dense Dijkstra from the awake robots with weights ``max(0, |x y| - R)`` (out of
     awake robot ``awake[k]``: at least ``first[k]``); the largest distance to a scenario
-    robot."""
+    robot.
+
+    The robots not yet settled are kept packed at the front of the arrays (a settled one
+    swaps places with the last), so each step relaxes only those, without masks.
+    """
     m = len(pts)
-    dist = np.full(m, np.inf)
-    done = np.zeros(m, dtype=bool)
+    rest = np.ones(m, dtype=bool)
+    rest[awake] = False
+    ids = np.flatnonzero(rest)
+    X, Y = pts[ids, 0].copy(), pts[ids, 1].copy()
+    dist = np.full(len(ids), np.inf)
     for a, f in zip(awake.tolist(), first.tolist(), strict=True):
-        w = np.maximum(np.maximum(np.hypot(*(pts - pts[a]).T) - R, 0.0), f)
+        w = np.hypot(X - pts[a, 0], Y - pts[a, 1]) - R
+        np.maximum(w, f, out=w)
         np.minimum(dist, w, out=dist)
-        done[a] = True
-    dist[awake] = 0.0
-    dist[done] = np.inf
-    dist_done = np.zeros(m)
-    for _ in range(m - len(awake)):
-        x = int(np.argmin(dist))
-        dx = float(dist[x])
-        if not math.isfinite(dx):
+    worst = 0.0
+    size = len(ids)
+    w = np.empty(size)
+    while size:
+        k = int(np.argmin(dist[:size]))
+        dx = float(dist[k])
+        x, y, i = X[k], Y[k], ids[k]
+        if i < n_scenario:
+            worst = max(worst, dx)
+        size -= 1
+        X[k], Y[k], ids[k], dist[k] = X[size], Y[size], ids[size], dist[size]
+        if not size:
             break
-        dist_done[x] = dx
-        done[x] = True
-        dist[x] = np.inf
-        w = np.hypot(*(pts - pts[x]).T) - R
-        np.maximum(w, 0.0, out=w)
-        w += dx
-        w[done] = np.inf
-        np.minimum(dist, w, out=dist)
-    return float(dist_done[:n_scenario].max())
+        v = w[:size]
+        np.hypot(X[:size] - x, Y[:size] - y, out=v)
+        v -= R
+        np.maximum(v, 0.0, out=v)
+        v += dx
+        np.minimum(dist[:size], v, out=dist[:size])
+    return worst
