@@ -18,7 +18,7 @@ from swarmsim.geometry.domain import Domain
 from swarmsim.io import OutputError
 from swarmsim.render import RenderError, options_from_table, parse_size
 from swarmsim.render.frames import COLOURS, FrameRenderer, ramp
-from swarmsim.render.plots import plan_png, wake_depths, wake_times_png
+from swarmsim.render.plots import makespan_range_png, plan_png, wake_depths, wake_times_png
 from swarmsim.render.video import video_times, write_video
 from swarmsim.schedule import Leg, Route, Schedule
 from swarmsim.simulation.recording import Recording, RecordingError
@@ -500,6 +500,27 @@ def test_wake_times_png_from_recording_and_report(tmp_path: Path) -> None:
     with pytest.raises(RenderError, match="Report"):
         wake_times_png([1, 2, 3], tmp_path / "c.png")  # type: ignore[arg-type]
     assert _listing(tmp_path) == ["a.png", "b.png"]
+
+
+def test_makespan_range_png_size_and_refusals(tmp_path: Path) -> None:
+    ranges = [0.2, 1.0, 5.0, 60.0]
+    info = makespan_range_png(
+        ranges,
+        {"greedy": [9.0, 8.0, 4.0, 2.0], "cfa": [12.0, 9.0, 1.0, 0.0]},
+        tmp_path / "r.png",
+        references={"greedy, contact": 9.0},
+        reference_of={"greedy, contact": "greedy"},
+        marks={"2r": 0.2},
+        size=(500, 320),
+    )
+    assert info == {"path": str(tmp_path / "r.png"), "lines": 2}
+    with Image.open(tmp_path / "r.png") as im:
+        assert im.size == (500, 320)
+    with pytest.raises(RenderError, match="'cfa' has 3 values for 4 ranges"):
+        makespan_range_png(ranges, {"cfa": [1.0, 2.0, 3.0]}, tmp_path / "s.png")
+    with pytest.raises(RenderError, match="ranges must be finite numbers > 0"):
+        makespan_range_png([0.0, 1.0], {"cfa": [1.0, 2.0]}, tmp_path / "s.png")
+    assert _listing(tmp_path) == ["r.png"]
 
 
 # -- boundaries ----------------------------------------------------------------------------

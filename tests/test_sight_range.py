@@ -443,3 +443,122 @@ def test_sight_bounds_count_steiner_relays() -> None:
         sched = swarmsim.plan(inst, "cfa", "visibility")
         lb = sched.info["lower_bounds"]
         assert lb["best"] <= sched.makespan + 1e-12, (R, lb, sched.makespan)
+
+
+def test_visibility_bound_with_steiner_robots_is_below_the_makespan() -> None:
+    """The known bug (issue 11, test_planners' random instance seed 4342): cfa's Steiner
+    robots relay sight and the plan's makespan is 0; the old first_wake bound, over the
+    scenario robots only, was 0.176 > 0."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_planners import random_instance
+
+    inst = random_instance(4342)
+    sched = swarmsim.plan(inst, "cfa", "visibility")
+    verify(sched, inst)
+    assert sched.steiner.any()
+    lb = sched.info["lower_bounds"]
+    assert lb["best"] <= sched.makespan * (1 + 1e-9) + 1e-12, (lb, sched.makespan)
+    # Over the scenario robots alone the bound is still the plain one.
+    assert lower_bounds(inst, "visibility")["first_wake"] > 0.1
+
+
+# -- the sight trigger in physics ------------------------------------------------------------
+
+
+def _walker(sight: float | None) -> tuple[Instance, Schedule]:
+    """Robot 0 walks along y = 2 towards robot 1, which it sees from the start; robot 1
+    then walks towards robot 2.  A geodesic (contact) plan, run with the sight trigger."""
+    dom = Domain([(0, 0), (14, 0), (14, 4), (0, 4)])
+    pos = [(1, 2), (10, 2), (4, 2.5)]
+    inst = Instance(dom, pos, radius=0.2, sight_range=sight)
+    routes = [
+        Route(0, (Leg(1, [(1, 2), (9.6, 2)]),)),
+        Route(1, (Leg(2, [(10, 2), (4.4, 2.5)]),)),
+    ]
+    sched = Schedule.from_routes(
+        planner="hand",
+        metric="geodesic",
+        robots=pos,
+        steiner=[False] * 3,
+        awake=(0,),
+        radius=0.2,
+        speed=1.0,
+        routes=routes,
+    )
+    verify(sched, inst)
+    return inst, sched
+
+
+@pytest.mark.parametrize("R", [None, 3.0, 1.0])
+def test_sight_trigger_fires_only_within_range(R: float | None) -> None:
+    from swarmsim.simulation import simulate
+
+    inst, sched = _walker(R)
+    rec = simulate(inst, sched, ghost=True, trigger="sight", dt=0.01)
+    rep = rec.report()
+    t1, t2 = rec.wake_time[1], rec.wake_time[2]
+    if R is None:
+        # Everybody in sight from the start: both wake at once.
+        assert t1 == pytest.approx(0.0, abs=1e-9)
+        assert t2 == pytest.approx(0.0, abs=1e-9)
+        return
+    # Robot 0 first comes within R of (10, 2) at x = 10 - R, after 9 - R; robot 1 then
+    # walks its leg until (4, 2.5) is within R of it.
+    assert t1 == pytest.approx(9.0 - R, abs=1e-6)
+    leg = np.array([(4.4, 2.5)]) - np.array([(10, 2)])
+    u = leg[0] / np.hypot(*leg[0])
+    # Smallest s with |(10, 2) + s u - (4, 2.5)| = R.
+    w = np.array([10 - 4, 2 - 2.5])
+    b = float(w @ u)
+    s = -b - math.sqrt(b * b - (w @ w - R * R))
+    assert t2 == pytest.approx(t1 + s, abs=1e-6)
+    # The executed distance from waker to target at each wake is within the range.
+    for i, t in ((1, t1), (2, t2)):
+        k = int(np.searchsorted(rec.times, t))
+        waker = rep["robots"][i]["executed_by"]
+        gap = np.hypot(*(rec.positions[k, waker] - inst.positions[i]))
+        assert gap <= R + 0.02, (i, gap)
+
+
+# -- ghost-mode execution on the scenario library ---------------------------------------------
+
+# The library's scenarios but the two with hundreds of robots (contest2017-11: 250, and
+# open_field_1000), whose visibility plans take minutes here; ranges as fractions of each
+# domain's diagonal.
+LIBRARY = [
+    "comb",
+    "contest2017-3",
+    "corridor",
+    "maze",
+    "office",
+    "several_awake",
+    "sight_range",
+    "spiral",
+    "star_room",
+    "warehouse",
+]
+
+
+@pytest.mark.parametrize("frac", [0.05, 0.2])
+@pytest.mark.parametrize("name", LIBRARY)
+def test_ghost_sight_runs_follow_the_ranged_plan(name: str, frac: float) -> None:
+    from pathlib import Path
+
+    from swarmsim.pipeline import run_scenario
+
+    sc = swarmsim.load_scenario(Path(__file__).parent.parent / "scenarios" / f"{name}.toml")
+    R = frac * sc.instance.domain.diagonal
+    res = run_scenario(
+        sc, planner="greedy", metric="visibility", ghost=True, trigger="sight", sight_range=R
+    )
+    assert res.instance.sight_range == R and res.schedule.sight_range == R
+    rep = res.report.to_dict()
+    assert rep["never_woken"] == []
+    assert 0.99 <= rep["makespan_ratio"] <= 1.01, rep["makespan_ratio"]
+    # Sight wakes only the current target: every robot is woken by its planned waker.
+    for r in rep["robots"]:
+        if r["executed_by"] is not None:
+            assert r["executed_by"] == res.schedule.woken_by[r["index"]]

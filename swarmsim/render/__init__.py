@@ -36,13 +36,14 @@ from swarmsim.render.outputs import check_output
 
 if TYPE_CHECKING:  # pragma: no cover
     from swarmsim.render.frames import FrameRenderer
-    from swarmsim.render.plots import plan_png, wake_times_png
+    from swarmsim.render.plots import makespan_range_png, plan_png, wake_times_png
     from swarmsim.render.video import write_video
 
 __all__ = [
     "FrameRenderer",
     "RenderError",
     "check_output",
+    "makespan_range_png",
     "options_from_table",
     "parse_size",
     "plan_png",
@@ -53,6 +54,7 @@ __all__ = [
 _LAZY = {
     "FrameRenderer": "swarmsim.render.frames",
     "write_video": "swarmsim.render.video",
+    "makespan_range_png": "swarmsim.render.plots",
     "plan_png": "swarmsim.render.plots",
     "wake_times_png": "swarmsim.render.plots",
 }

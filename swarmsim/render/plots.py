@@ -6,7 +6,7 @@ discs coloured by their own depth, initially awake robots ringed, Steiner robots
 
 :func:`wake_times_png` plots each robot's executed wake time against its planned one, with
 the diagonal (executed = planned), using matplotlib's Agg canvas directly (no pyplot, no
-global backend state).
+global backend state); :func:`makespan_range_png` plots makespans against the sight range.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from swarmsim.render.outputs import check_output, write_bytes
 from swarmsim.schedule import Schedule
 from swarmsim.simulation.recording import Recording
 
-__all__ = ["plan_png", "wake_depths", "wake_times_png"]
+__all__ = ["makespan_range_png", "plan_png", "wake_depths", "wake_times_png"]
 
 _SPANNER = (150, 150, 150)
 
@@ -375,3 +375,96 @@ def _wake_times_title(
     if isinstance(pm, (int, float)) and isinstance(em, (int, float)):
         title += f"\nmakespan planned {pm:.3g}, executed {em:.3g}"
     return title
+
+
+def makespan_range_png(
+    ranges: ArrayLike,
+    makespans: Mapping[str, ArrayLike],
+    path: str | os.PathLike[str],
+    *,
+    references: Mapping[str, float] | None = None,
+    reference_of: Mapping[str, str] | None = None,
+    marks: Mapping[str, float] | None = None,
+    title: str = "",
+    size: Any = (760, 480),
+) -> dict[str, Any]:
+    """Plot makespan against sight range, one line per planner (log-scaled range axis).
+
+    Parameters
+    ----------
+    ranges : array_like of shape (K,)
+        Sight ranges, > 0, increasing.
+    makespans : mapping of label to array_like of shape (K,)
+        Each planner's makespan at each range.
+    path : path ending in ``.png``, ``.svg`` or ``.pdf``
+    references : mapping of label to float, optional
+        Horizontal lines (e.g. the geodesic contact makespan, unlimited sight).
+    reference_of : mapping of reference label to series label, optional
+        Draws a reference in its series' colour (dashed, or dotted for a second one).
+    marks : mapping of label to float, optional
+        Vertical lines at special ranges (e.g. ``2r``, the domain's diameter).
+    title : str
+    size : (W, H) or "WxH"
+
+    Returns
+    -------
+    dict
+        ``path`` and ``lines`` (how many planner lines were drawn).
+
+    Raises
+    ------
+    RenderError
+        A bad size, ranges not positive, or a series of another length.
+    OutputError
+        The folder does not exist or is not writable.
+    """
+    out = check_output(path, (".png", ".svg", ".pdf"))
+    w, h = parse_size(size)
+    x = np.asarray(ranges, dtype=np.float64)
+    if x.ndim != 1 or not len(x) or not (np.isfinite(x).all() and (x > 0).all()):
+        raise RenderError("makespan_range_png: ranges must be finite numbers > 0")
+    series = {k: np.asarray(v, dtype=np.float64) for k, v in makespans.items()}
+    for k, v in series.items():
+        if v.shape != x.shape:
+            raise RenderError(f"makespan_range_png: {k!r} has {v.size} values for {x.size} ranges")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    dpi = 100
+    fig = Figure(figsize=(w / dpi, h / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    colour = {k: f"C{n}" for n, k in enumerate(series)}
+    for k, v in series.items():
+        ax.plot(x, v, marker="o", ms=3.5, lw=1.4, label=k, color=colour[k], zorder=3)
+    used: dict[str, int] = {}
+    for n, (k, y) in enumerate((references or {}).items()):
+        owner = (reference_of or {}).get(k)
+        c = colour.get(owner or "", f"C{len(series) + n}")
+        ls = ("--", ":", "-.")[used.get(c, 0) % 3]
+        used[c] = used.get(c, 0) + 1
+        ax.axhline(y, color=c, ls=ls, lw=1.0, alpha=0.8, label=k, zorder=2)
+    for k, xv in (marks or {}).items():
+        ax.axvline(xv, color="0.55", ls=":", lw=1.0, zorder=1)
+        ax.annotate(
+            k,
+            (xv, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(3, -12),
+            textcoords="offset points",
+            fontsize=8,
+            color="0.35",
+        )
+    ax.set_xscale("log")
+    ax.set_xlabel("sight range R")
+    ax.set_ylabel("makespan")
+    ax.set_ylim(bottom=0)
+    if title:
+        ax.set_title(title, fontsize=10)
+    ax.grid(True, color="0.9", lw=0.6, zorder=0)
+    ax.legend(loc="center right", fontsize=8, frameon=False)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format=out.suffix.lower()[1:], dpi=dpi)
+    write_bytes(out, buf.getvalue())
+    return {"path": str(out), "lines": len(series)}
