@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -449,10 +450,6 @@ def test_visibility_bound_with_steiner_robots_is_below_the_makespan() -> None:
     """The known bug (issue 11, test_planners' random instance seed 4342): cfa's Steiner
     robots relay sight and the plan's makespan is 0; the old first_wake bound, over the
     scenario robots only, was 0.176 > 0."""
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).parent))
     from test_planners import random_instance
 
     inst = random_instance(4342)
@@ -545,8 +542,6 @@ LIBRARY = [
 @pytest.mark.parametrize("frac", [0.05, 0.2])
 @pytest.mark.parametrize("name", LIBRARY)
 def test_ghost_sight_runs_follow_the_ranged_plan(name: str, frac: float) -> None:
-    from pathlib import Path
-
     from swarmsim.pipeline import run_scenario
 
     sc = swarmsim.load_scenario(Path(__file__).parent.parent / "scenarios" / f"{name}.toml")
@@ -562,3 +557,29 @@ def test_ghost_sight_runs_follow_the_ranged_plan(name: str, frac: float) -> None
     for r in rep["robots"]:
         if r["executed_by"] is not None:
             assert r["executed_by"] == res.schedule.woken_by[r["index"]]
+
+
+def test_cli_run_with_a_sight_range(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from swarmsim.cli import main
+
+    office = Path(__file__).parent.parent / "scenarios" / "office.toml"
+    out = tmp_path / "r.json"
+    argv = ["run", str(office), "--metric", "visibility", "--trigger", "sight", "--ghost"]
+    assert main([*argv, "-S", "sight_range=3", "--no-render", "--quiet", "--report", str(out)]) == 0
+    rep = json.loads(out.read_text())
+    assert rep["settings"]["sight_range"] == 3.0
+    assert rep["never_woken"] == [] and 0.99 <= rep["makespan_ratio"] <= 1.01
+    # The plan executed is the plan for range 3 at the simulation radius.
+    inst = swarmsim.load_scenario(office).instance
+    r = rep["settings"]["radius"]
+    want = swarmsim.plan(inst.replace(radius=r, sight_range=3.0), "greedy", "visibility")
+    assert rep["planned_makespan"] == want.makespan
+    unlimited = swarmsim.plan(inst.replace(radius=r), "greedy", "visibility")
+    assert want.makespan > unlimited.makespan
+    capsys.readouterr()
+    assert main(["run", str(office), "-S", "sight_range=-1", "--no-render", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["swarmsim: error: simulation setting 'sight_range' must be a finite number > 0"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]
