@@ -22,7 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import resource
+import os
 import subprocess
 import sys
 import tempfile
@@ -58,13 +58,15 @@ def _scenario_toml(n: int, holes: int, size: float, seed: int, sight: float | No
 
 
 def _cli(args: list[str]) -> tuple[float, float]:
-    """Wall seconds and peak resident MB of one CLI run (a child process)."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    """Wall seconds and peak resident MB of one CLI run (a child process, its own rusage)."""
     t0 = time.perf_counter()
-    subprocess.run([*SWARMSIM, *args], check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
+    child = subprocess.Popen([*SWARMSIM, *args], cwd=ROOT, stdout=subprocess.DEVNULL)
+    _, status, usage = os.wait4(child.pid, 0)
     wall = time.perf_counter() - t0
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return wall, max(peak, before) / 1024.0
+    child.returncode = os.waitstatus_to_exitcode(status)
+    if child.returncode:
+        raise SystemExit(f"swarmsim {' '.join(args)}: exit {child.returncode}")
+    return wall, usage.ru_maxrss / 1024.0
 
 
 def figure(out: Path) -> None:
