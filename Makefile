@@ -4,7 +4,11 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test lint bench clean
+.PHONY: setup demo test test-deep lint bench clean
+
+# Two pytest workers (one a core here); work stealing keeps them busy to the end, whatever
+# the order of the long property tests.
+PYTEST := $(BIN)/python -m pytest -q -p no:cacheprovider -n auto --dist worksteal
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -17,8 +21,14 @@ setup: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/swarmsim run scenarios/office.toml --planner cfa --out renders/office.mp4
 
+# Every test, the property tests with the derandomized `fast` hypothesis profile (tests/conftest.py).
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -p no:cacheprovider
+	$(PYTEST)
+
+# The same tests with the `deep` profile: forty times the examples of `make test`, new inputs
+# on every run.
+test-deep: $(STAMP)
+	$(PYTEST) --hypothesis-profile=deep
 
 lint: $(STAMP)
 	$(BIN)/ruff check swarmsim tests benchmarks
@@ -39,4 +49,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_contest.py --time-limit 20
 
 clean:
-	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -25,8 +25,8 @@ kernel there.  Pinch points have their own families (:func:`fans`, :func:`diagon
 :func:`t_junctions`, :func:`pinch_domains`, all on the integer grid) and an independent,
 wedge-aware reference predicate (:func:`pinch_wedges`, :func:`reference_visible`).
 
-:func:`fast` gives the settings every property test uses: derandomized (the same examples
-on every run), no deadline, no example database.
+:func:`examples` gives the settings every property test uses: its number of examples
+scaled by the hypothesis profile (``fast`` or ``deep``, registered in ``conftest.py``).
 """
 
 from __future__ import annotations
@@ -42,14 +42,17 @@ from shapely.geometry import LineString, Polygon
 
 from swarmsim import Domain
 
+# Per-test example counts are stated for a profile of this many examples (hypothesis's default).
+_REFERENCE_EXAMPLES = 100
+
 __all__ = [
     "combs",
     "convex_hole_fields",
     "cross2d",
     "diagonal_chains",
     "domains",
+    "examples",
     "fans",
-    "fast",
     "grid_domains",
     "in_wedge",
     "integer_domains",
@@ -69,13 +72,17 @@ __all__ = [
 ]
 
 
-def fast(max_examples: int) -> settings:
-    """Deterministic, deadline-free settings with ``max_examples`` examples."""
+def examples(base: int) -> settings:
+    """Settings for a property test with ``base`` examples under the reference profile.
+
+    The reference is hypothesis's default of 100 examples; the loaded profile (see
+    ``conftest.py``: ``fast`` for ``make test``, ``deep`` for ``make test-deep``) scales every
+    test alike, ``ceil(base * max_examples / 100)``, at least one.  Derandomization,
+    deadline and example database come from the profile.
+    """
+    scaled = math.ceil(base * settings.default.max_examples / _REFERENCE_EXAMPLES)
     return settings(
-        max_examples=max_examples,
-        deadline=None,
-        derandomize=True,
-        database=None,
+        max_examples=max(1, scaled),
         suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
     )
 

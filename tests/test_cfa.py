@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
+from strategies import examples
 from test_planners import random_instance
 
 import swarmsim
@@ -36,7 +37,7 @@ def spanner_stretch_and_degree(inst: swarmsim.Instance, kind: str) -> tuple[floa
 @pytest.mark.parametrize("kind", ["vrw", "theta6"])
 @pytest.mark.parametrize("return_home", [True, False])
 @given(seed=st.integers(0, 10_000))
-@settings(max_examples=6, deadline=None)
+@examples(6)
 def test_paper_bound_holds_robot_by_robot(kind: str, return_home: bool, seed: int) -> None:
     inst = random_instance(seed, n=14, holes=4)
     s = swarmsim.plan(inst, method="cfa", spanner=kind, return_home=return_home)

@@ -244,7 +244,7 @@ def test_hole_collinear_vertices_are_dropped() -> None:
     assert dom.n_vertices == 8
 
 
-@S.fast(100)
+@S.examples(100)
 @given(st.data())
 def test_noisy_rings_normalise_to_the_same_domain(data: st.DataObject) -> None:
     dom = data.draw(st.one_of(S.grid_domains(), S.l_shapes(), S.u_shapes(), S.combs(), S.spirals()))
@@ -265,7 +265,7 @@ def test_equal_domains_from_any_start_vertex_or_orientation() -> None:
     assert Domain(SQ[::-1]) == a
 
 
-@S.fast(80)
+@S.examples(80)
 @given(S.domains())
 def test_normalised_rings_are_clean(dom: Domain) -> None:
     for k, ring in enumerate((dom.outer, *dom.holes)):
@@ -287,7 +287,7 @@ def test_normalised_rings_are_clean(dom: Domain) -> None:
 # -- round trips, equality, hashing -------------------------------------------------------------
 
 
-@S.fast(100)
+@S.examples(100)
 @given(S.domains())
 def test_round_trips(dom: Domain) -> None:
     gj = dom.to_geojson()
@@ -308,7 +308,7 @@ def test_round_trips(dom: Domain) -> None:
     assert len({dom, *variants}) == 1
 
 
-@S.fast(60)
+@S.examples(60)
 @given(S.integer_domains())
 def test_wkt_round_trip_on_the_grid(dom: Domain) -> None:
     wkt = dom.to_wkt()
@@ -384,7 +384,7 @@ def _check_free_space_arrays(fs: FreeSpace) -> None:
     assert fs.component.shape == fs.reflex.shape == (v,)
 
 
-@S.fast(60)
+@S.examples(60)
 @given(S.domains(), st.sampled_from([0.0, 0.1, 0.3]))
 def test_free_space_structure(dom: Domain, radius: float) -> None:
     fs = dom.free_space(radius)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from strategies import combs, fast, l_shapes, points_in_free_space, u_shapes
+from strategies import combs, examples, l_shapes, points_in_free_space, u_shapes
 from test_planners import random_instance
 
 import swarmsim
@@ -73,7 +73,7 @@ def test_exact_agrees_with_brute_force_on_random_instances(block: int) -> None:
     data=st.data(),
     k=st.integers(1, 2),
 )
-@fast(150)
+@examples(150)
 def test_exact_agrees_with_brute_force_in_non_convex_domains(
     dom: swarmsim.Domain, data: st.DataObject, k: int
 ) -> None:
@@ -113,7 +113,7 @@ def test_exact_around_a_hole() -> None:
 
 
 @given(seed=st.integers(0, 100_000), n=st.integers(3, 7), holes=st.integers(1, 4))
-@fast(60)
+@examples(60)
 def test_exact_is_at_most_every_planner(seed: int, n: int, holes: int) -> None:
     """exact <= every registered planner on schedules that use the scenario's robots only.
 

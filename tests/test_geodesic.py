@@ -95,7 +95,7 @@ def _path_length(path: np.ndarray) -> float:
 # -- exact distances against the brute force --------------------------------------------------
 
 
-@S.fast(200)
+@S.examples(200)
 @given(S.scenes(max_points=8))
 def test_distances_match_brute_force(scene) -> None:
     dom, pts = scene
@@ -106,7 +106,7 @@ def test_distances_match_brute_force(scene) -> None:
     assert np.isfinite(got).all()  # P is connected
 
 
-@S.fast(50)
+@S.examples(50)
 @given(st.data(), st.sampled_from([0.05, 0.1, 0.2, 0.35]))
 def test_distances_match_brute_force_eroded(data: st.DataObject, radius: float) -> None:
     dom = data.draw(S.domains())
@@ -121,7 +121,7 @@ def test_distances_match_brute_force_eroded(data: st.DataObject, radius: float) 
     assert np.array_equal(np.isinf(got), comp[:, None] != comp[None, :])
 
 
-@S.fast(60)
+@S.examples(60)
 @given(st.data())
 def test_pinch_domains_match_wedge_aware_brute_force(data: st.DataObject) -> None:
     dom = data.draw(st.one_of(S.diagonal_chains(), S.t_junctions()))
@@ -139,7 +139,7 @@ def test_pinch_domains_match_wedge_aware_brute_force(data: st.DataObject) -> Non
 # shortest paths running along a hole's edge into the pinch vertex were missed.
 
 
-@S.fast(60)
+@S.examples(60)
 @given(st.data())
 def test_fans_match_wedge_aware_brute_force(data: st.DataObject) -> None:
     dom = data.draw(S.fans())
@@ -176,7 +176,7 @@ def _check_paths(oracle: GeodesicOracle, region, scale: float) -> None:
             assert math.isclose(_path_length(path), dist[i, j], rel_tol=RTOL, abs_tol=1e-12 * scale)
 
 
-@S.fast(120)
+@S.examples(120)
 @given(S.scenes(max_points=6))
 def test_paths_are_shortest_and_in_the_domain(scene) -> None:
     dom, pts = scene
@@ -184,7 +184,7 @@ def test_paths_are_shortest_and_in_the_domain(scene) -> None:
     _check_paths(oracle, dom.polygon, dom.diagonal)
 
 
-@S.fast(25)
+@S.examples(25)
 @given(st.data(), st.sampled_from([0.1, 0.3]))
 def test_paths_in_eroded_free_space(data: st.DataObject, radius: float) -> None:
     dom = data.draw(S.domains())
@@ -194,7 +194,7 @@ def test_paths_in_eroded_free_space(data: st.DataObject, radius: float) -> None:
     _check_paths(GeodesicOracle(fs, pts), fs.polygon, dom.diagonal)
 
 
-@S.fast(30)
+@S.examples(30)
 @given(S.scenes(min_points=2, max_points=4))
 def test_module_functions_agree_with_the_oracle(scene) -> None:
     dom, pts = scene
@@ -207,7 +207,7 @@ def test_module_functions_agree_with_the_oracle(scene) -> None:
     assert math.isclose(_path_length(path), dist[0, -1], rel_tol=RTOL, abs_tol=1e-12)
 
 
-@S.fast(40)
+@S.examples(40)
 @given(S.scenes(min_points=2, max_points=6), st.sampled_from([0.05, 0.5, 2.0]))
 def test_contact_distances_bounds_and_paths(scene, stop: float) -> None:
     dom, pts = scene
@@ -300,7 +300,7 @@ def test_contact_through_an_acute_corner_on_the_circle(eps: float) -> None:
     assert math.hypot(*(path[-1] - pts[1])) <= 3.0
 
 
-@S.fast(40)
+@S.examples(40)
 @given(S.scenes(min_points=2, max_points=5), st.sampled_from([0.05, 0.5, 2.0]))
 def test_contact_distance_is_at_most_the_distance_to_any_point_of_the_disc(
     scene, stop: float
@@ -316,7 +316,7 @@ def test_contact_distance_is_at_most_the_distance_to_any_point_of_the_disc(
         assert contact[i, j] <= _disc_distance_by_sampling(fs, pts[i], pts[j], stop) + tol
 
 
-@S.fast(20)
+@S.examples(20)
 @given(st.data())
 def test_disc_contact_in_eroded_space_against_sampling(data: st.DataObject) -> None:
     """Discs of radius r in F = P eroded by r: contact is reaching within 2r."""
@@ -341,7 +341,7 @@ def test_disc_contact_in_eroded_space_against_sampling(data: st.DataObject) -> N
 # -- laws -----------------------------------------------------------------------------------
 
 
-@S.fast(80)
+@S.examples(80)
 @given(S.scenes(min_points=2, max_points=8))
 def test_symmetric_and_triangle_inequality(scene) -> None:
     dom, pts = scene
@@ -386,20 +386,20 @@ def _rot(theta: float):
     return lambda a: np.asarray(a) @ np.array([[c, s], [-s, c]])
 
 
-@S.fast(60)
+@S.examples(60)
 @given(S.scenes(min_points=2), st.integers(-1000, 1000), st.integers(-1000, 1000))
 def test_invariant_under_integer_translation(scene, tx: int, ty: int) -> None:
     # Exact on the integer-grid families; on float domains rounding may drop a point.
     _check_transform(scene, lambda a: np.asarray(a) + np.array([tx, ty]), 1.0, exact=False)
 
 
-@S.fast(60)
+@S.examples(60)
 @given(S.scenes(min_points=2), st.floats(-1e3, 1e3), st.floats(-1e3, 1e3))
 def test_invariant_under_translation(scene, tx: float, ty: float) -> None:
     _check_transform(scene, lambda a: np.asarray(a) + np.array([tx, ty]), 1.0, exact=False)
 
 
-@S.fast(60)
+@S.examples(60)
 @given(S.scenes(min_points=2), st.integers(1, 3))
 def test_invariant_under_quarter_turns_and_reflection(scene, k: int) -> None:
     def quarter(a):
@@ -412,13 +412,13 @@ def test_invariant_under_quarter_turns_and_reflection(scene, k: int) -> None:
     _check_transform(scene, lambda a: np.asarray(a) * (-1.0, 1.0), 1.0, exact=True)
 
 
-@S.fast(60)
+@S.examples(60)
 @given(S.scenes(min_points=2), st.floats(0.0, 2 * math.pi))
 def test_invariant_under_rotation(scene, theta: float) -> None:
     _check_transform(scene, _rot(theta), 1.0, exact=False)
 
 
-@S.fast(60)
+@S.examples(60)
 @given(S.scenes(min_points=2), st.sampled_from([0.25, 2.0, 8.0]), st.floats(0.01, 100.0))
 def test_distances_scale_linearly(scene, dyadic: float, factor: float) -> None:
     _check_transform(scene, lambda a: np.asarray(a) * dyadic, dyadic, exact=True)
@@ -486,7 +486,7 @@ def test_eroded_detour_around_a_hole() -> None:
     assert d1 > d0
 
 
-@S.fast(25)
+@S.examples(25)
 @given(st.data(), st.sampled_from([0.1, 0.3]))
 def test_discs_along_paths_keep_their_clearance(data: st.DataObject, radius: float) -> None:
     # A disc following a path stays off the walls, up to the chord approximation of F's arcs

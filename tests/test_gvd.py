@@ -20,7 +20,7 @@ from shapely.geometry import LineString, Point, Polygon
 from strategies import (
     combs,
     convex_hole_fields,
-    fast,
+    examples,
     grid_domains,
     l_shapes,
     points_in,
@@ -120,7 +120,7 @@ def test_visibility_polygon_matches_brute_force_fixed(domain: Domain) -> None:
     st.one_of(convex_hole_fields(), grid_domains(), l_shapes(), combs()),
     st.integers(0, 2**32 - 1),
 )
-@fast(25)
+@examples(25)
 def test_visibility_polygon_matches_brute_force_random(domain: Domain, seed: int) -> None:
     rng = np.random.default_rng(seed)
     for p in _generic_points(domain, rng, 2):
@@ -132,7 +132,7 @@ def test_visibility_polygon_matches_brute_force_random(domain: Domain, seed: int
         lambda d: st.tuples(st.just(d), points_in(d, 1, 3))
     )
 )
-@fast(25)
+@examples(25)
 def test_visibility_polygon_degenerate_viewpoints(scene: tuple[Domain, np.ndarray]) -> None:
     """Vertices, edge points, grid points and points collinear with two vertices."""
     domain, pts = scene
@@ -141,7 +141,7 @@ def test_visibility_polygon_degenerate_viewpoints(scene: tuple[Domain, np.ndarra
 
 
 @given(st.integers(3, 9), st.integers(0, 2**32 - 1))
-@fast(20)
+@examples(20)
 def test_visibility_polygon_of_convex_domain_is_the_domain(k: int, seed: int) -> None:
     rng = np.random.default_rng(seed)
     ang = np.sort(rng.uniform(0, 2 * math.pi, k))
@@ -193,7 +193,7 @@ def test_visibility_stops_at_a_pinch_point() -> None:
         lambda d: st.tuples(st.just(d), points_in(d, 1, 4))
     )
 )
-@fast(30)
+@examples(30)
 def test_windows_are_grazing_rays_to_the_boundary(scene: tuple[Domain, np.ndarray]) -> None:
     domain, pts = scene
     P = domain.free_space(0.0)
@@ -245,7 +245,7 @@ def test_gvd_zero_when_visible_and_around_a_hole() -> None:
 
 
 @given(st.one_of(convex_hole_fields(), grid_domains(), combs()), st.integers(0, 2**32 - 1))
-@fast(20)
+@examples(20)
 def test_gvd_is_zero_exactly_when_in_sight(domain: Domain, seed: int) -> None:
     pts = _generic_points(domain, np.random.default_rng(seed), 8)
     D = VisibilityOracle(domain, 0.0, pts).distances
@@ -391,7 +391,7 @@ def _rect_with_holes() -> st.SearchStrategy[Domain]:
 
 
 @given(_rect_with_holes().flatmap(lambda d: st.tuples(st.just(d), points_in(d, 2, 5))))
-@fast(30)
+@examples(30)
 def test_gvd_matches_brute_force_radius_zero(scene: tuple[Domain, np.ndarray]) -> None:
     domain, pts = scene
     _check_gvd(domain, 0.0, pts)
@@ -405,7 +405,7 @@ def _scene_with_radius(d: Domain) -> st.SearchStrategy[tuple[Domain, float, np.n
 
 
 @given(_rect_with_holes().flatmap(_scene_with_radius))
-@fast(25)
+@examples(25)
 def test_gvd_matches_brute_force_positive_radius(
     scene: tuple[Domain, float, np.ndarray],
 ) -> None:
@@ -424,7 +424,7 @@ def _transform(domain: Domain, f) -> Domain:
     st.integers(-50, 50),
     st.integers(-50, 50),
 )
-@fast(25)
+@examples(25)
 def test_gvd_invariant_under_translation_and_quarter_turn(
     scene: tuple[Domain, np.ndarray], dx: int, dy: int
 ) -> None:
@@ -445,7 +445,7 @@ def test_gvd_invariant_under_translation_and_quarter_turn(
 
 
 @given(convex_hole_fields(3, 2), st.integers(0, 2**32 - 1))
-@fast(10)
+@examples(10)
 def test_gvd_invariant_with_radius(domain: Domain, seed: int) -> None:
     rng = np.random.default_rng(seed)
     x0, y0, x1, y1 = domain.bounds

@@ -234,7 +234,7 @@ def test_equality_hash_and_replace() -> None:
     assert "robots=2" in repr(a) and "radius=0.5" in repr(a)
 
 
-@S.fast(60)
+@S.examples(60)
 @given(st.data())
 def test_valid_random_instances(data: st.DataObject) -> None:
     """Robots anywhere in P (vertices and edges included) make a valid point instance;

@@ -9,8 +9,9 @@ reports byte-identical from run to run and across the two formulations.
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
+from strategies import examples
 
 from swarmsim.schedule import Leg, Route, Schedule
 from swarmsim.simulation import kernels
@@ -51,7 +52,7 @@ def _ref_steer(seg, table, lim, barrier, barred, here, on, hold, normal, prog, t
     return seg, row, carrot, sc, d * inv_dt
 
 
-@settings(max_examples=150, deadline=None)
+@examples(150)
 @given(SEEDS, st.integers(1, 30), st.integers(1, 6), st.booleans())
 def test_steer_matches_numpy(seed: int, n: int, per: int, barred: bool) -> None:
     rng = np.random.default_rng(seed)
@@ -103,7 +104,7 @@ def _ref_progress(here, carrot, tol2, sc, prog, seg, points, base):
     return np.where(on, sc, proj), on, e2
 
 
-@settings(max_examples=150, deadline=None)
+@examples(150)
 @given(SEEDS, st.integers(1, 40))
 def test_progress_matches_numpy(seed: int, n: int) -> None:
     rng = np.random.default_rng(seed)
@@ -161,7 +162,7 @@ def _ref_block(a, b, slot, awake, seg, dp, pos, e2, blocked2, normal, hold, hold
     return normal, hold, bool(hold.any())
 
 
-@settings(max_examples=150, deadline=None)
+@examples(150)
 @given(SEEDS, st.integers(1, 30), st.integers(0, 40), st.booleans())
 def test_block_matches_numpy(seed: int, m: int, k: int, holding: bool) -> None:
     rng = np.random.default_rng(seed)
@@ -192,7 +193,7 @@ def test_block_matches_numpy(seed: int, m: int, k: int, holding: bool) -> None:
     assert held == want_held
 
 
-@settings(max_examples=60, deadline=None)
+@examples(60)
 @given(SEEDS, st.integers(1, 6))
 def test_kernels_read_the_routes_layout(seed: int, n_legs: int) -> None:
     """On real Routes tables: carrots are the route points at their arc lengths, and a robot

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
+from strategies import examples
 
 import swarmsim
 from swarmsim.planners.bounds import lower_bounds
@@ -47,7 +48,7 @@ SUPPORTED = [(m, metric) for m in PLANNERS for metric in swarmsim.planners.PLANN
 
 @pytest.mark.parametrize(("method", "metric"), SUPPORTED)
 @given(seed=st.integers(0, 10_000))
-@settings(max_examples=8, deadline=None)
+@examples(8)
 def test_planner_output_verifies_and_respects_lower_bound(
     method: str, metric: str, seed: int
 ) -> None:
@@ -73,7 +74,7 @@ def test_planner_with_discs_and_several_awake(method: str) -> None:
     scale=st.sampled_from([0.5, 2.0, 8.0]),
     shift=st.tuples(st.integers(-50, 50), st.integers(-50, 50)),
 )
-@settings(max_examples=6, deadline=None)
+@examples(6)
 def test_makespan_scales_linearly_and_ignores_translation(
     method: str, seed: int, scale: float, shift: tuple[int, int]
 ) -> None:

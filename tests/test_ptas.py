@@ -12,7 +12,7 @@ import pytest
 import shapely
 from hypothesis import given
 from hypothesis import strategies as st
-from strategies import fast
+from strategies import examples
 from test_planners import random_instance
 
 import swarmsim
@@ -29,7 +29,7 @@ from swarmsim.planners.ptas import grid_size, pixelate
     radius=st.sampled_from([0.0, 0.15]),
     k=st.integers(1, 3),
 )
-@fast(10)
+@examples(10)
 def test_ptas_schedules_verify(
     metric: str, pixel_start: str, seed: int, eps: float, radius: float, k: int
 ) -> None:
@@ -84,7 +84,7 @@ def test_one_pixel_is_the_cfa_from_the_awake_robot() -> None:
 
 
 @given(seed=st.integers(0, 10_000), k=st.integers(1, 2))
-@fast(15)
+@examples(15)
 def test_one_robot_per_pixel_gives_the_optimum(seed: int, k: int) -> None:
     # Squares of side 0.01, less than the robots' spacing (> 0.05): every robot represents
     # itself, so the tree on the representatives is the exact optimum.
@@ -96,7 +96,7 @@ def test_one_robot_per_pixel_gives_the_optimum(seed: int, k: int) -> None:
 
 
 @given(seed=st.integers(0, 10_000), eps=st.sampled_from([0.5, 0.34, 0.25]))
-@fast(15)
+@examples(15)
 def test_handoff_tree_is_modelled_exactly(seed: int, eps: float) -> None:
     # Point robots, geodesic: the program's value is the realised time of the tree phase
     # (the last representative's wake), hand-off legs included.

@@ -12,9 +12,10 @@ from typing import Any
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.distance import pdist
+from strategies import examples
 
 from swarmsim.errors import ScenarioError, UnreachableError
 from swarmsim.geometry.domain import Domain
@@ -286,7 +287,7 @@ def test_to_toml_rejects_values_toml_cannot_hold() -> None:
 finite = st.floats(min_value=0.0, max_value=10.0, allow_nan=False, allow_infinity=False)
 
 
-@settings(max_examples=40, deadline=None)
+@examples(40)
 @given(
     pts=st.lists(st.tuples(finite, finite), min_size=1, max_size=8),
     speed=st.floats(min_value=1e-6, max_value=1e6),

@@ -26,7 +26,7 @@ from strategies import (
     combs,
     convex_hole_fields,
     domains,
-    fast,
+    examples,
     grid_domains,
     points_in,
     spirals,
@@ -244,7 +244,7 @@ def with_steiner(dom: Domain, robots: np.ndarray) -> tuple[object, np.ndarray]:
 # -- the theta rule ---------------------------------------------------------------------------
 
 
-@fast(50)
+@examples(50)
 @given(scenes(max_points=12, extra="all"))
 def test_theta_graphs_match_the_brute_force_rule(scene):
     _dom, fs, pts = scene
@@ -255,7 +255,7 @@ def test_theta_graphs_match_the_brute_force_rule(scene):
         assert {tuple(e) for e in sp.edges.tolist()} == want[cones], kind
 
 
-@fast(30)
+@examples(30)
 @given(scenes(max_points=25, extra="steiner"))
 def test_theta_rule_with_one_neighbour_per_search_round(scene):
     # K0 = 1: every cone goes through the widening rounds and the reach bound of the
@@ -271,7 +271,7 @@ def test_theta_rule_with_one_neighbour_per_search_round(scene):
     assert {tuple(e) for e in sp.edges.tolist()} == brute_theta(fs, pts)[6]
 
 
-@fast(15)
+@examples(15)
 @given(scenes(max_points=12, extra="none"))
 def test_theta_rule_holds_without_obstacle_vertices_too(scene):
     _dom, fs, pts = scene
@@ -307,7 +307,7 @@ def test_subcones_split_a_cone_at_a_sharp_vertex():
 # -- visibility, stretch, degree, planarity -----------------------------------------------------
 
 
-@fast(30)
+@examples(30)
 @given(scenes(max_points=40, extra="steiner"), st.sampled_from(KINDS))
 def test_every_edge_is_a_visible_segment(scene, kind):
     _dom, fs, pts = scene
@@ -316,7 +316,7 @@ def test_every_edge_is_a_visible_segment(scene, kind):
         assert fs.polygon.covers(LineString([pts[a], pts[b]])), (kind, pts[a], pts[b])
 
 
-@fast(50)
+@examples(50)
 @given(scenes(max_points=40, extra="all"))
 def test_theta_graphs_are_2_spanners_of_the_visibility_graph(scene):
     _dom, fs, pts = scene
@@ -325,7 +325,7 @@ def test_theta_graphs_are_2_spanners_of_the_visibility_graph(scene):
         assert stretch(build_spanner(fs, pts, kind), dist) <= 2 + 1e-9, kind
 
 
-@fast(10)
+@examples(10)
 @given(scenes(max_points=25, extra="steiner"))
 def test_geodesic_oracle_gives_visibility_graph_distances_here(scene):
     # The stretch tests use GeodesicOracle as the visibility-graph distance: valid because
@@ -344,7 +344,7 @@ def _check_vrw(fs, pts, max_stretch=6.0):
     return sp, s
 
 
-@fast(100)
+@examples(100)
 @given(
     scenes(
         st.one_of(convex_hole_fields(7, 7), grid_domains(6, 5), spirals(), combs()),
@@ -390,7 +390,7 @@ def test_vrw_in_a_spiral_and_a_comb():
         _check_vrw(fs, pts)
 
 
-@fast(60)
+@examples(60)
 @given(scenes(max_points=40, extra="steiner"))
 def test_half_theta6_and_vrw_are_plane(scene):
     _dom, fs, pts = scene
@@ -405,7 +405,7 @@ def _shift(dom: Domain, t: np.ndarray) -> Domain:
     return Domain(dom.outer + t, [h + t for h in dom.holes])
 
 
-@fast(25)
+@examples(25)
 @given(
     scenes(st.one_of(grid_domains(), combs(), spirals()), max_points=30, extra="steiner"),
     st.integers(-1000, 1000),

@@ -72,7 +72,7 @@ def _check_against(poly, fs: FreeSpace, nodes: np.ndarray, vid: np.ndarray) -> N
 # -- property tests ---------------------------------------------------------------------------
 
 
-@S.fast(200)
+@S.examples(200)
 @given(st.data())
 def test_matches_covers_radius_zero(data: st.DataObject) -> None:
     dom, pts = data.draw(S.scenes(max_points=8))
@@ -81,7 +81,7 @@ def test_matches_covers_radius_zero(data: st.DataObject) -> None:
     _check_against(dom.polygon, fs, nodes, vid)
 
 
-@S.fast(120)
+@S.examples(120)
 @given(st.data(), st.sampled_from([0.05, 0.1, 0.2, 0.35]))
 def test_matches_covers_eroded_free_space(data: st.DataObject, radius: float) -> None:
     dom = data.draw(S.domains())
@@ -92,7 +92,7 @@ def test_matches_covers_eroded_free_space(data: st.DataObject, radius: float) ->
     _check_against(fs.polygon, fs, nodes, vid)
 
 
-@S.fast(30)
+@S.examples(30)
 @given(st.data())
 def test_batch_agrees_with_single_segments(data: st.DataObject) -> None:
     dom, pts = data.draw(S.scenes(min_points=2, max_points=6))
@@ -107,7 +107,7 @@ def test_batch_agrees_with_single_segments(data: st.DataObject) -> None:
     assert_array_equal(batch, single)
 
 
-@S.fast(30)
+@S.examples(30)
 @given(S.scenes())
 def test_zero_length_segments_are_visible(scene) -> None:
     dom, pts = scene
@@ -177,14 +177,14 @@ def _check_pinch_reference(data: st.DataObject, named: bool, domains=None) -> No
     )
 
 
-@S.fast(80)
+@S.examples(80)
 @given(st.data())
 def test_matches_pinch_reference_convex_wedges(data: st.DataObject) -> None:
     # Diagonal chains and T-junctions: every free wedge at a pinch is at most a half turn.
     _check_pinch_reference(data, False, st.one_of(S.diagonal_chains(), S.t_junctions()))
 
 
-@S.fast(100)
+@S.examples(100)
 @given(st.data())
 def test_matches_pinch_reference_unnamed(data: st.DataObject) -> None:
     # Includes fans, e.g. (0, 0) -> (16, 16) running along a hole's edge into the pinch
@@ -192,7 +192,7 @@ def test_matches_pinch_reference_unnamed(data: st.DataObject) -> None:
     _check_pinch_reference(data, named=False)
 
 
-@S.fast(100)
+@S.examples(100)
 @given(st.data())
 def test_matches_pinch_reference_named(data: st.DataObject) -> None:
     _check_pinch_reference(data, named=True)
