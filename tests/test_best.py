@@ -86,10 +86,20 @@ def test_several_awake_robots() -> None:
 
 
 def test_time_limit_stops_the_search() -> None:
+    # A time limit of zero is over before the first iteration, whatever the machine's speed:
+    # the start tree is returned.
     inst = random_instance(8, n=40)
-    s = swarmsim.plan(inst, "best", time_limit=0.2)
+    s = swarmsim.plan(inst, "best", time_limit=0.0)
     swarmsim.verify(s, inst)
-    assert s.info["best"]["search_seconds"] < 1.0
+    info = s.info["best"]
+    assert info["iterations"] == 0 and info["deterministic"] is False
+    assert s.makespan == pytest.approx(info["start_makespans"][info["start"]], rel=1e-9)
+    # Both limits: the one reached first stops the search (here the iteration budget; an
+    # hour of search is never reached).
+    both = swarmsim.plan(inst, "best", time_limit=3600.0, max_iterations=40)
+    swarmsim.verify(both, inst)
+    assert both.info["best"]["iterations"] == 40
+    assert both.makespan <= s.makespan * (1 + 1e-9)
 
 
 @pytest.mark.parametrize("seed", range(3))

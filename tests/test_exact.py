@@ -57,15 +57,15 @@ def _check_against_brute(inst: swarmsim.Instance) -> swarmsim.Schedule:
     return s
 
 
-@pytest.mark.parametrize("block", range(4))
-def test_exact_agrees_with_brute_force_on_random_instances(block: int) -> None:
-    # 4 x 100 = 400 instances: 1 to 5 sleepers, 1 to 3 awake, 0 to 5 rectangular holes.
-    for seed in range(100 * block, 100 * (block + 1)):
-        rng = np.random.default_rng(seed)
-        n = int(rng.integers(2, 7))
-        k = int(rng.integers(1, min(3, n - 1) + 1))
-        inst = random_instance(seed, n=n, holes=int(rng.integers(0, 6)), awake=tuple(range(k)))
-        _check_against_brute(inst.replace(speed=float(rng.choice([0.5, 1.0, 3.0]))))
+@given(seed=st.integers(0, 2**32 - 1))
+@examples(400)
+def test_exact_agrees_with_brute_force_on_random_instances(seed: int) -> None:
+    # 1 to 5 sleepers, 1 to 3 awake, 0 to 5 rectangular holes, speed 0.5, 1 or 3.
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 7))
+    k = int(rng.integers(1, min(3, n - 1) + 1))
+    inst = random_instance(seed, n=n, holes=int(rng.integers(0, 6)), awake=tuple(range(k)))
+    _check_against_brute(inst.replace(speed=float(rng.choice([0.5, 1.0, 3.0]))))
 
 
 @given(
@@ -145,22 +145,23 @@ def test_steiner_helpers_can_beat_the_scenario_only_optimum() -> None:
     assert cfa.makespan < 0.8 * ex.makespan
 
 
-def test_discs_model_lower_bound_and_verify() -> None:
-    for seed in range(12):
-        inst = random_instance(seed, n=7, radius=0.3, awake=(0,) if seed % 2 else (0, 3))
-        s = swarmsim.plan(inst, method="exact")
-        swarmsim.verify(s, inst)
-        info = s.info["exact"]
-        assert info["lower_bound"] <= s.makespan * (1 + 1e-9)
-        assert info["lower_bound"] <= info["model_makespan"] * (1 + 1e-9)
-        # The model's optimum is what the brute force finds on contact distances.
-        D = swarmsim.distance_matrix(inst)
-        want = brute_force(D, list(inst.awake), [int(i) for i in inst.sleeping])
-        assert info["model_makespan"] == pytest.approx(want, rel=1e-9)
-        # A certified lower bound on every schedule of the scenario's robots.
-        g = swarmsim.plan(inst, method="greedy")
-        assert info["lower_bound"] <= g.makespan * (1 + 1e-9)
-        assert info["optimal"] == (s.makespan <= info["lower_bound"] * (1 + 1e-9))
+@given(seed=st.integers(0, 2**32 - 1))
+@examples(12)
+def test_discs_model_lower_bound_and_verify(seed: int) -> None:
+    inst = random_instance(seed, n=7, radius=0.3, awake=(0,) if seed % 2 else (0, 3))
+    s = swarmsim.plan(inst, method="exact")
+    swarmsim.verify(s, inst)
+    info = s.info["exact"]
+    assert info["lower_bound"] <= s.makespan * (1 + 1e-9)
+    assert info["lower_bound"] <= info["model_makespan"] * (1 + 1e-9)
+    # The model's optimum is what the brute force finds on contact distances.
+    D = swarmsim.distance_matrix(inst)
+    want = brute_force(D, list(inst.awake), [int(i) for i in inst.sleeping])
+    assert info["model_makespan"] == pytest.approx(want, rel=1e-9)
+    # A certified lower bound on every schedule of the scenario's robots.
+    g = swarmsim.plan(inst, method="greedy")
+    assert info["lower_bound"] <= g.makespan * (1 + 1e-9)
+    assert info["optimal"] == (s.makespan <= info["lower_bound"] * (1 + 1e-9))
 
 
 def test_tree_shape_binary_with_single_child_root() -> None:
@@ -174,13 +175,38 @@ def test_tree_shape_binary_with_single_child_root() -> None:
     assert s.makespan == pytest.approx(tree.value, rel=1e-12)
 
 
-def test_twelve_sleepers_quickly() -> None:
+def _splits(s: int, k: int) -> int:
+    """(set, part) pairs of the subset program, counted by enumeration: for every set ``R``
+    of 1 to ``s - 1`` sleepers its parts holding the lowest sleeper of ``R``, and for every
+    root after the first, every part of every non-empty set of sleepers."""
+    n = 0
+    for R in range(1, (1 << s) - 1):
+        low = R & -R
+        n += sum(1 for A in range(R + 1) if A & R == A and A & low)
+    parts = sum(1 for T in range(1, 1 << s) for X in range(T + 1) if X & T == X)
+    return n + (k - 1) * parts
+
+
+@pytest.mark.parametrize(("s", "k"), [(1, 1), (2, 1), (3, 2), (5, 3)])
+def test_split_count_by_enumeration_matches_the_closed_form(s: int, k: int) -> None:
+    assert _splits(s, k) == (3**s - 2**s - 1) // 2 + (k - 1) * (3**s - 1)
+
+
+def test_twelve_sleepers_within_3_to_the_s_splits() -> None:
+    # The program's work is counted, not timed: (3^s - 2^s - 1) / 2 splits for s sleepers
+    # and one awake robot (the O(3^s) of the module docstring), the same on every machine.
     inst = random_instance(11, n=13, holes=4)
     s = swarmsim.plan(inst, method="exact")
     swarmsim.verify(s, inst)
     assert s.info["exact"]["sleepers"] == 12
-    assert s.info["exact"]["dp_seconds"] < 10  # about 0.1 s on a 2-core machine
+    assert s.info["exact"]["splits"] == (3**12 - 2**12 - 1) // 2
     assert s.makespan <= swarmsim.plan(inst, method="greedy").makespan * (1 + 1e-9)
+    # With discs two programs run (the model and its relaxation); with three awake robots
+    # each adds the partition among the roots.
+    discs = random_instance(5, n=9, holes=2, radius=0.2, awake=(0, 1, 2))
+    info = swarmsim.plan(discs, method="exact").info["exact"]
+    assert info["sleepers"] == 6
+    assert info["splits"] == 2 * _splits(6, 3)
 
 
 def test_too_many_sleepers_is_a_clear_error() -> None:

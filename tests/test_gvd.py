@@ -9,7 +9,6 @@ free-space samples that see the sleeper.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -480,7 +479,9 @@ def test_gvd_unreachable_is_inf() -> None:
     assert 0 < gvd(dom, 0.0, a, b) < math.inf
 
 
-def test_gvd_timing_200_robots_20_holes() -> None:
+def test_gvd_at_scale_200_robots_20_holes() -> None:
+    # The size the module docstring quotes: 200 robots among 20 holes, with the properties
+    # an independent computation checks cheaply at that size.
     rng = np.random.default_rng(3)
     holes: list[np.ndarray] = []
     polys: list[Polygon] = []
@@ -494,8 +495,22 @@ def test_gvd_timing_200_robots_20_holes() -> None:
             polys.append(poly)
     dom = Domain([(0, 0), (100, 0), (100, 100), (0, 100)], holes)
     pts = _generic_points(dom, rng, 200)
-    t0 = time.perf_counter()
-    D = VisibilityOracle(dom, 0.0, pts).distances
-    elapsed = time.perf_counter() - t0
+    assert len(pts) == 200
+    vo = VisibilityOracle(dom, 0.0, pts)
+    D = vo.distances
     assert np.isfinite(D).all() and (D >= 0).all()
-    assert elapsed < 10.0
+    # Zero exactly where the robots see each other (shapely on every pair: generic points,
+    # so no grazing sight lines).
+    i, j = np.triu_indices(len(pts), 1)
+    area = Polygon(dom.outer, dom.holes)
+    shapely.prepare(area)
+    seen = shapely.covers(area, shapely.linestrings(np.stack([pts[i], pts[j]], axis=1)))
+    want = np.eye(len(pts), dtype=bool)
+    want[i, j] = want[j, i] = seen
+    np.testing.assert_array_equal(D == 0, want)
+    # Never longer than walking to the sleeper, nor than walking to any robot k first and
+    # going on from there: G[i, k] + D[k, j] >= D[i, j].
+    G = vo.geodesic.distances
+    assert (D <= G * (1 + 1e-12) + 1e-12).all()
+    detour = (G[:, :, None] + D[None, :, :]).min(axis=1)
+    assert (D <= detour * (1 + 1e-12) + 1e-12).all()

@@ -107,6 +107,9 @@ class AwakeningTree:
 
     value: float
     children: dict[int, list[int]]
+    #: The (set, part) pairs the program evaluated: ``(3^s - 2^s - 1) / 2`` splits for one
+    #: root, and ``3^s - 1`` partitions more for every further root.
+    splits: int = 0
 
 
 def _popcount(x: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -157,6 +160,7 @@ class _Tables:
     shares: list[NDArray[np.float64]]  # per root j: (2^s,) root j's own value on X
     h: list[NDArray[np.float64]]  # per root j: (2^s,) roots 0..j together
     symmetric: bool
+    splits: int  # (set, part) pairs evaluated, the measure of the program's 3^s work
 
 
 def _dp(
@@ -199,11 +203,13 @@ def _dp(
     levels = [masks[pc == q] for q in range(s + 1)]
     bit = np.left_shift(1, np.arange(s, dtype=np.int64))
     cols_u = np.arange(s)
+    splits = 0
     for q in range(1, s + 1):
         p = q - 1
         if p >= 1:
             R = levels[p]
             for cols, A in _submasks(R, s, p, with_lowest=symmetric):
+                splits += A.size
                 B = R[cols][None, :] ^ A
                 if symmetric:
                     val = np.maximum(f_wake[A], f_wake[B])
@@ -236,9 +242,10 @@ def _dp(
         for q in range(1, s + 1):
             T = levels[q]
             for cols, X in _submasks(T, s, q, with_lowest=False):
+                splits += X.size
                 nh[T[cols]] = np.maximum(h[-1][T[cols][None, :] ^ X], shares[j][X]).min(axis=0)
         h.append(nh)
-    return _Tables(dist, f, f_wake, f_child, g, child_delay, shares, h, symmetric)
+    return _Tables(dist, f, f_wake, f_child, g, child_delay, shares, h, symmetric, splits)
 
 
 def _all_submasks(mask: int, width: int, *, with_lowest: bool) -> NDArray[np.int64]:
@@ -338,8 +345,8 @@ def optimal_awakening_tree(
     tab = _dp(dist, rows, rows, zero_s, root_row, zero_k)
     value = float(tab.h[-1][(1 << s) - 1])
     if not math.isfinite(value):
-        return AwakeningTree(value, {})
-    return AwakeningTree(value, _tree(tab, sl, aw, rows, rows, root_row))
+        return AwakeningTree(value, {}, tab.splits)
+    return AwakeningTree(value, _tree(tab, sl, aw, rows, rows, root_row), tab.splits)
 
 
 def _check_limit(name: str, value: object) -> int:
@@ -375,8 +382,9 @@ def exact(
     Schedule
         ``info["exact"]``: ``sleepers``, ``model_makespan`` (the program's optimum, time
         units), ``optimal`` (true for point robots; for discs, true only when the makespan
-        meets ``lower_bound``), ``model`` (a description), ``tree``, ``dp_seconds``, and for
-        discs ``lower_bound`` (see the module docstring).
+        meets ``lower_bound``), ``model`` (a description), ``tree``, ``dp_seconds``,
+        ``splits`` (the (set, part) pairs the program evaluated, summed over its runs), and
+        for discs ``lower_bound`` (see the module docstring).
 
     Raises
     ------
@@ -426,6 +434,7 @@ def exact(
     else:
         info["model"] = "point robots, geodesic: exact"
     info["dp_seconds"] = time.perf_counter() - t0
+    info["splits"] = sum(t.splits for t in trees.values())
 
     def build(t: AwakeningTree) -> Schedule:
         return Schedule.of_instance(
