@@ -189,11 +189,23 @@ def test_point_robots_on_the_boundary_and_coincident() -> None:
 
 
 def test_robot_at_a_pinch_point() -> None:
+    # Two squares touching at (1, 1): a point robot may stand on the pinch point itself and
+    # in either gap beside it, all in one component of F (the way round the squares).
     dom = Domain(
         [(-2, -2), (4, -2), (4, 4), (-2, 4)],
         [[(0, 0), (1, 0), (1, 1), (0, 1)], [(1, 1), (2, 1), (2, 2), (1, 2)]],
     )
-    Instance(dom, [(1, 1), (0.5, 1.5), (1.5, 0.5)])
+    pts = [(1, 1), (0.5, 1.5), (1.5, 0.5)]
+    inst = Instance(dom, pts)
+    assert inst.positions.tolist() == [[1.0, 1.0], [0.5, 1.5], [1.5, 0.5]]
+    comp = inst.free_space.components_of(inst.positions)
+    assert comp.tolist() == [comp[0]] * 3 and comp[0] >= 0
+    # A hair off the pinch point into either square is inside that square.
+    _raises(r"^robot 0 at \(0\.999, 0\.999\) is inside hole 0$", dom, [(0.999, 0.999), *pts[1:]])
+    _raises(r"^robot 0 at \(1\.001, 1\.001\) is inside hole 1$", dom, [(1.001, 1.001), *pts[1:]])
+    # A disc cannot stand there: the pinch point is on both squares' walls.
+    _raises(r"^robot 0 at \(1, 1\) is 0 from a wall, closer than its radius 0\.1$", dom, pts,
+            radius=0.1)  # fmt: skip
 
 
 def test_defaults_and_values() -> None:
