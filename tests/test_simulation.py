@@ -191,11 +191,15 @@ def test_physical_shipped_scenarios_wake_everyone(
     rep = rec.report()
     assert rep["never_woken"] == []
     assert rep["simulation"]["end_reason"] == "everyone awake"
-    # Collisions only delay: nobody is woken earlier than planned unless someone else
-    # (an opportunistic wake) or a skipped leg made it so.
-    d = rep["delay"]
-    assert d["count"] == rep["n_robots"] - 1
-    assert d["median"] >= -1e-9 or rep["opportunistic_wakes"] or rep["skipped_legs"]
+    # Collisions only delay: whoever is woken earlier than planned (beyond rounding) owes
+    # it to an opportunistic wake or a skipped leg up its chain of wakers.
+    assert rep["delay"]["count"] == rep["n_robots"] - 1
+    opp = set(rep["opportunistic_wakes"])
+    skipped = {r["index"] for r in rep["robots"] if r["skipped_legs"]}
+    for r in rep["robots"]:
+        if r["difference"] < -1e-9:
+            chain = set(_ancestors(rep, r["index"]))
+            assert opp & chain or skipped & chain, f"robot {r['index']} woken early"
 
 
 def test_same_scenario_and_seed_give_byte_identical_reports(tmp_path: Path) -> None:
