@@ -25,7 +25,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PYTEST)
 
-# The same tests with the `deep` profile: forty times the examples of `make test`, new inputs
+# The same tests with the `deep` profile: 25 times the examples of `make test`, new inputs
 # on every run.
 test-deep: $(STAMP)
 	$(PYTEST) --hypothesis-profile=deep

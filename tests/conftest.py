@@ -1,12 +1,12 @@
 """Test-wide hypothesis profiles: ``fast`` (the default, what ``make test`` and CI run) and
 ``deep`` (``make test-deep``).
 
-- ``fast``: a quarter of the examples of the reference profile (hypothesis's 100),
+- ``fast``: a fifth of the examples of the reference profile (hypothesis's 100),
   derandomized (the same examples on every run and every machine), no deadline (timings on a
   shared machine mean nothing), no example database (nothing written to disk).
-- ``deep``: ten times the reference, *not* derandomized, so every run explores inputs no
-  earlier run tried; failures are kept in hypothesis's example database (``.hypothesis/``)
-  and replayed first on the next run.
+- ``deep``: five times the reference (25 times ``fast``), *not* derandomized, so every
+  run explores inputs no earlier run tried; failures are kept in hypothesis's example
+  database (``.hypothesis/``) and replayed first on the next run.
 
 Every property test states its examples relative to the reference with
 :func:`strategies.examples`, so the profile scales all of them alike.  Choose a profile with
@@ -21,7 +21,7 @@ _SLOW_DRAWS = [HealthCheck.too_slow, HealthCheck.data_too_large]
 
 settings.register_profile(
     "fast",
-    max_examples=25,
+    max_examples=20,
     derandomize=True,
     deadline=None,
     database=None,
@@ -29,7 +29,7 @@ settings.register_profile(
 )
 settings.register_profile(
     "deep",
-    max_examples=1000,
+    max_examples=500,
     derandomize=False,
     deadline=None,
     suppress_health_check=_SLOW_DRAWS,

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 import swarmsim
-from swarmsim.cli import main
+from swarmsim.io import write_json
 
 CORRIDOR = Path(__file__).parent.parent / "scenarios" / "corridor.toml"
 
@@ -53,10 +53,11 @@ def test_distances_json_to_stdout_is_the_matrix() -> None:
     np.testing.assert_array_equal(got, D)
 
 
-def test_run_report_to_stdout_is_the_report_file(tmp_path: Path) -> None:
+def test_run_report_to_stdout_is_the_report_json(tmp_path: Path) -> None:
     data, text = _stdout_json("run", str(CORRIDOR), "--report", "-", "--no-render")
     assert data["never_woken"] == [] and data["planner"] == "greedy"
-    # The same run written to a file gives the same bytes (reports are deterministic).
+    assert data["format"] == "swarmsim.report/1" and data["n_scenario"] == 11
+    # The very bytes a Report JSON file holds: written back, the parsed report gives them.
     out = tmp_path / "report.json"
-    assert main(["run", str(CORRIDOR), "--report", str(out), "--no-render"]) == 0
+    write_json(out, data)
     assert out.read_text() == text

@@ -358,7 +358,8 @@ def test_vrw_degree_at_most_7_stretch_at_most_6_and_plane(scene):
     _check_vrw(fs, pts)
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@examples(3)
+@given(st.integers(0, 2**32 - 1))
 def test_vrw_on_a_field_of_64_holes(seed):
     dom, robots = many_holes(8, seed=seed, robots=150)
     fs, pts = with_steiner(dom, robots)
