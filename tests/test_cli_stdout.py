@@ -38,7 +38,7 @@ def _stdout_json(*args: str) -> tuple[Any, str]:
 
 def test_plan_json_to_stdout_is_the_schedule() -> None:
     data, _ = _stdout_json("plan", str(CORRIDOR), "--planner", "greedy", "--json", "-")
-    sched = swarmsim.Schedule.from_json(data)
+    sched = swarmsim.Schedule.from_dict(data)
     inst = swarmsim.load_scenario(CORRIDOR).instance
     swarmsim.verify(sched, inst)
     assert sched.planner == "greedy"

@@ -82,18 +82,20 @@ def test_run_scenario_plans_point_robots_at_the_simulation_radius() -> None:
 
 
 def test_point_robots_that_do_not_fit_give_one_message_on_both_paths(tmp_path: Path) -> None:
-    # open_field without its [simulation] radius: robot 6 stands 0.022 from a wall, the
-    # default disc (0.5% of the diagonal) does not fit.
-    text = (SCENARIOS / "open_field.toml").read_text()
+    # Robot 1 stands 0.02 from a wall; the default disc (0.5% of the diagonal, 0.0707) does
+    # not fit there.
     bare = tmp_path / "bare.toml"
-    bare.write_text(text[: text.index("[simulation]")])
+    bare.write_text(
+        "[domain]\nouter = [[0, 0], [10, 0], [10, 10], [0, 10]]\n"
+        "[robots]\npositions = [[5, 5], [0.02, 5], [8, 8]]\n"
+    )
     sc = swarmsim.load_scenario(bare)
     fit = largest_radius(sc.instance.domain, sc.instance.positions)
     with pytest.raises(swarmsim.SimulationError) as planned:
         run_scenario(sc)
     msg = str(planned.value)
     assert msg.startswith(f"{bare}: the robots are points, simulated as discs of radius")
-    assert "robot 6" in msg and "0.5% of the domain's diagonal" in msg
+    assert "robot 1" in msg and "0.5% of the domain's diagonal" in msg
     assert f"the largest radius they allow is {fit:.6g}" in msg
     # simulate() re-plans a schedule made for points through the same rule and message.
     sched = swarmsim.plan(sc.instance, "greedy")
