@@ -6,7 +6,7 @@
 later.  This module does not import the recording module (the recording imports this one
 for :meth:`~swarmsim.simulation.Recording.report`).
 
-:meth:`Report.to_dict` is the Report JSON (DESIGN.md section 4), with these keys:
+:meth:`Report.to_dict` is the Report JSON (docs/architecture.md, section 4), with these keys:
 
 ``format``                 ``"swarmsim.report/1"``
 ``planner``, ``metric``, ``trigger``, ``ghost``

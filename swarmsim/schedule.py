@@ -84,7 +84,7 @@ class Route:
 
 @dataclass(frozen=True, eq=False)
 class Schedule:
-    """A complete awakening schedule (the Schedule JSON of DESIGN.md section 4).
+    """A complete awakening schedule (the Schedule JSON of docs/architecture.md, section 4).
 
     Attributes
     ----------

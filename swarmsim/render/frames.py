@@ -375,13 +375,13 @@ def check_recording(rec: Any) -> Recording:
 
 
 def _radius(rec: Recording) -> float:
-    """The simulated disc radius: settings["radius"], else the schedule's."""
-    r = rec.settings.get("radius")
-    try:
-        r = float(r) if r is not None else float(rec.schedule.radius)
-    except (TypeError, ValueError):
-        r = float(rec.schedule.radius)
-    return r if math.isfinite(r) and r >= 0 else 0.0
+    """The simulated disc radius: the run's setting, else the schedule's.
+
+    ``rec.settings`` is a validated :class:`~swarmsim.simulation.settings.RunSettings`, so a
+    radius given there is a finite number >= 0.
+    """
+    r = rec.settings.radius
+    return float(r) if r is not None else float(rec.schedule.radius)
 
 
 class GlyphText:

@@ -199,15 +199,6 @@ class SimulationSettings:
         """The settings as a JSON-able dict, keys in field order."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
-    def get(self, name: str, default: Any = None) -> Any:
-        """One setting by name (``default`` if unknown or None).
-
-        For readers written against the dict this class replaces (``rec.settings.get``);
-        new code reads the attribute.
-        """
-        value = getattr(self, name, None) if name in self.names() else None
-        return default if value is None else value
-
 
 @dataclass(frozen=True)
 class RunSettings(SimulationSettings):
