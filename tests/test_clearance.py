@@ -80,7 +80,7 @@ def _check_free_space(dom: Domain, radius: float) -> None:
 # -- the free space ------------------------------------------------------------------------------
 
 
-@S.fast(80)
+@S.examples(80)
 @given(st.one_of(S.domains(), S.pinch_domains()), st.sampled_from([0.05, 0.1, 0.3, 0.7, 1.5]))
 def test_free_space_keeps_the_clearance(dom: Domain, radius: float) -> None:
     _check_free_space(dom, radius)
@@ -207,7 +207,7 @@ def _disc_robots(fs, cand: np.ndarray, dom: Domain, radius: float) -> np.ndarray
     return np.array(keep).reshape(-1, 2)
 
 
-@S.fast(30)
+@S.examples(30)
 @given(st.data(), st.sampled_from([0.1, 0.3]), st.sampled_from(["greedy", "cfa"]))
 def test_planned_paths_keep_the_clearance(data: st.DataObject, radius: float, method: str) -> None:
     dom = data.draw(st.one_of(S.convex_hole_fields(), S.domains(include_float=False)))

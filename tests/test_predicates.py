@@ -150,7 +150,7 @@ arbitrary_triples = st.tuples(*(st.tuples(finite, finite).map(np.array) for _ in
 # -- orientation -----------------------------------------------------------------------------
 
 
-@S.fast(20)
+@S.examples(20)
 @given(seeds)
 def test_orient2d_is_the_exact_sign(seed) -> None:
     a, b, c = batch(seed)
@@ -161,7 +161,7 @@ def test_orient2d_is_the_exact_sign(seed) -> None:
     assert {-1, 0, 1} <= set(want)  # the batch really is near-degenerate
 
 
-@S.fast(150)
+@S.examples(150)
 @given(arbitrary_triples)
 def test_orient2d_on_arbitrary_doubles(pts) -> None:
     """Any finite doubles: the float stage overflows or underflows, the exact one does not."""
@@ -170,7 +170,7 @@ def test_orient2d_on_arbitrary_doubles(pts) -> None:
     assert int(cross_sign(a, b, c, a)) == _sign(exact_cross(a, b, c, a))
 
 
-@S.fast(20)
+@S.examples(20)
 @given(seeds)
 def test_orientation_laws(seed) -> None:
     a, b, c = batch(seed)
@@ -187,7 +187,7 @@ def test_orientation_laws(seed) -> None:
     assert not orient2d(a, a, c).any() and not orient2d(a, b, b).any()
 
 
-@S.fast(20)
+@S.examples(20)
 @given(seeds)
 def test_cross_sign_of_two_difference_vectors(seed) -> None:
     a, b, c = batch(seed)
@@ -212,7 +212,7 @@ def test_cross_sign_broadcasts() -> None:
     assert cross_sign((0.0, 0.0), (1.0, 0.0), (0.0, 0.0), (0.0, 1.0)).shape == ()
 
 
-@S.fast(20)
+@S.examples(20)
 @given(seeds, st.booleans())
 def test_cross_bound_holds_and_the_filter_is_never_wrong(seed, swap) -> None:
     """The float value is within ERR_CROSS (|L| + |R|) of the exact one (no underflow or
@@ -268,7 +268,7 @@ def test_underflowing_products_are_never_certified() -> None:
 # -- the matrix form -------------------------------------------------------------------------
 
 
-@S.fast(15)
+@S.examples(15)
 @given(seeds, st.integers(-40, 40))
 def test_sides_filter_bound_and_certain_sides(seed, offset_exp) -> None:
     """Every line of a batch against every point of it (the near-collinear ends included),
@@ -316,7 +316,7 @@ def _small_wedges(rng: np.random.Generator, n: int):
     return u[ok][:n], w[ok][:n], d[ok][:n]
 
 
-@S.fast(15)
+@S.examples(15)
 @given(seeds)
 def test_in_wedge_matches_the_angular_reference(seed) -> None:
     """Closed wedges of every kind (convex, straight, reflex) against an independent
@@ -354,7 +354,7 @@ def test_in_wedge_on_rounded_rays() -> None:
     assert np.array_equal(inside[certain], exact[certain])
 
 
-@S.fast(15)
+@S.examples(15)
 @given(seeds)
 def test_tangent_to_wedge_is_exact(seed) -> None:
     """The line cuts the wedge exactly when the two rays lie strictly on opposite sides.
@@ -408,14 +408,14 @@ def _check_against_old_filters(fs, pts: np.ndarray) -> None:
     assert np.array_equal(got, old_nearly_tangent(u, w, d))
 
 
-@S.fast(20)
+@S.examples(20)
 @given(S.scenes(max_points=8))
 def test_wedge_test_equals_the_old_filters_on_the_geodesic_cases(scene) -> None:
     dom, pts = scene
     _check_against_old_filters(dom.free_space(0.0), np.asarray(pts, dtype=float))
 
 
-@S.fast(10)
+@S.examples(10)
 @given(st.data(), st.sampled_from([0.05, 0.1, 0.2, 0.35]))
 def test_wedge_test_equals_the_old_filters_in_eroded_free_space(data, radius) -> None:
     dom = data.draw(S.domains())
@@ -439,7 +439,7 @@ def reference_cone(rays: np.ndarray, src, dst) -> int:
     return -1
 
 
-@S.fast(15)
+@S.examples(15)
 @given(seeds)
 def test_cone_index_is_exact_on_the_spanner_rays(seed) -> None:
     """Directions from ``a`` to a point on a cone ray through ``a`` (rounded), moved by a

@@ -208,15 +208,6 @@ class SimulationSettings:
             del out["sight_range"]
         return out
 
-    def get(self, name: str, default: Any = None) -> Any:
-        """One setting by name (``default`` if unknown or None).
-
-        For readers written against the dict this class replaces (``rec.settings.get``);
-        new code reads the attribute.
-        """
-        value = getattr(self, name, None) if name in self.names() else None
-        return default if value is None else value
-
 
 @dataclass(frozen=True)
 class RunSettings(SimulationSettings):
