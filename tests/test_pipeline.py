@@ -218,7 +218,8 @@ def test_settings_layers_later_win_and_none_is_skipped() -> None:
     with pytest.raises(swarmsim.SimulationError, match="unknown simulation setting 'scenario_"):
         SimulationSettings.from_layers(run)
     assert RunSettings.from_layers(run.to_dict()) == run
-    assert run.get("radius") == 0.2 and run.get("dt", 1.0) == 1.0 and run.get("nope") is None
+    # SimulationSettings.get went on main (0b6af4e): the run's values are attributes.
+    assert run.radius == 0.2 and run.dt is None and not hasattr(run, "get")
 
 
 def test_no_ghost_overrides_the_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from strategies import (
     combs,
     convex_hole_fields,
-    fast,
+    examples,
     l_shapes,
     points_in_free_space,
     ring_vertices,
@@ -146,7 +146,7 @@ def test_ranged_gvd_matches_brute_force_fixed(domain: Domain, radius: float) -> 
     st.floats(0.02, 0.6),
     st.integers(0, 2**32 - 1),
 )
-@fast(30)
+@examples(100)
 def test_ranged_gvd_matches_brute_force_random(
     domain: Domain, radius: float, frac: float, seed: int
 ) -> None:
@@ -163,7 +163,7 @@ def test_ranged_gvd_matches_brute_force_random(
     ),
     st.floats(0.02, 0.6),
 )
-@fast(25)
+@examples(75)
 def test_ranged_gvd_from_vertices_and_edges(scene: tuple[Domain, np.ndarray], frac: float) -> None:
     """Wakers and sleepers on vertices and edge midpoints (degenerate sight lines)."""
     domain, pts = scene
@@ -190,7 +190,7 @@ def test_ranged_gvd_hand_values() -> None:
     st.sampled_from([0.0, 0.05]),
     st.integers(0, 2**32 - 1),
 )
-@fast(15)
+@examples(50)
 def test_ranged_gvd_is_monotone_and_unlimited_past_the_diameter(
     domain: Domain, radius: float, seed: int
 ) -> None:
@@ -402,7 +402,7 @@ def _best_tree_makespan(inst: Instance) -> float:
     st.sampled_from([None, 0.05, 0.15, 0.4]),
     st.integers(0, 2**32 - 1),
 )
-@fast(20)
+@examples(75)
 def test_sight_bounds_below_the_best_tree(domain: Domain, frac: float | None, seed: int) -> None:
     F = domain.free_space(0.0)
     rng = np.random.default_rng(seed)

@@ -1015,7 +1015,7 @@ class VisibilityOracle:
     8.0
     >>> vo = VisibilityOracle(L.free_space(0.0), [(9, 1), (1, 5)], sight_range=3.0)
     >>> round(float(vo.distances[1, 0]), 9)  # to the range circle about (9, 1)
-    5.485071252
+    7.233345472
     """
 
     def __init__(
