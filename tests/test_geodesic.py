@@ -604,3 +604,119 @@ def test_visibility_graph_is_cached_and_symmetric() -> None:
     assert fs.reflex[g.nodes].all() and len(g.nodes) == fs.reflex.sum()
     assert_allclose(g.dist, g.dist.T, rtol=1e-12)
     assert (np.diag(g.dist) == 0).all()
+
+
+# -- queries without the matrix: bit for bit the dense entries --------------------------------
+
+
+def _random_field(seed: int, n: int, radius: float) -> tuple[Domain, np.ndarray]:
+    """Disjoint random rectangles in a 20 x 20 square and ``n`` points of its free space."""
+    rng = np.random.default_rng(seed)
+    rects: list[shapely.Polygon] = []
+    while len(rects) < 6:
+        x, y = rng.uniform(2, 16, 2)
+        w, h = rng.uniform(0.5, 4, 2)
+        r = shapely.box(x, y, x + w, y + h)
+        if all(r.distance(q) > 0.6 for q in rects):
+            rects.append(r)
+    dom = Domain(
+        [(0, 0), (20, 0), (20, 20), (0, 20)], [list(r.exterior.coords)[:-1] for r in rects]
+    )
+    fs = dom.free_space(radius)
+    pts = rng.uniform(0, 20, (20 * n, 2))
+    pts = pts[shapely.contains_xy(fs.polygon, pts[:, 0], pts[:, 1])][:n]
+    return dom, pts
+
+
+def _pairs_from_tables(
+    o: GeodesicOracle, ii: np.ndarray, jj: np.ndarray, stop: float
+) -> np.ndarray:
+    """:meth:`GeodesicOracle.pair_distances` from the full tables (the textbook min-plus
+    entries, then the straight segment, then legs into discs that meet the boundary)."""
+    last = o.to_reflex_direct
+    if stop > 0:
+        reach = o._reach(stop)
+        last = np.maximum(last - stop, 0.0)
+        for j, row in reach.last.items():
+            last[j] = row
+    if last.shape[1]:
+        out = (o.to_reflex[ii] + last[jj]).min(axis=1)
+    else:
+        out = np.full(len(ii), np.inf)
+    eu = np.hypot(*(o.points[ii] - o.points[jj]).T)
+    direct = np.maximum(eu - stop, 0.0)
+    k = np.flatnonzero(out > direct + 1e-12 * eu)
+    vis = o.direct_visible(ii[k], jj[k])
+    out[k[vis]] = direct[k[vis]]
+    if stop > 0:
+        k = np.flatnonzero(reach.near[jj] & (out > direct + 1e-12 * eu) & (ii != jj))
+        if len(k):
+            length, _ = o._reach_many(o.points[ii[k]], None, jj[k], stop, out[k])
+            out[k] = np.minimum(out[k], length)
+    out[ii == jj] = 0.0
+    return out
+
+
+def _lazy_queries_agree(dom: Domain, pts: np.ndarray, radius: float, stop: float) -> None:
+    fs = dom.free_space(radius)
+    n = len(pts)
+    dense = GeodesicOracle(fs, pts).contact_distances(stop)
+    ii, jj = (a.ravel() for a in np.meshgrid(np.arange(n), np.arange(n), indexing="ij"))
+    # A fresh oracle asked in small batches in a random order: what each batch computes
+    # (rows, tangent visibility, near targets) must not change any later answer.
+    lazy = GeodesicOracle(fs, pts)
+    order = np.random.default_rng(n).permutation(n * n)
+    got = np.empty(n * n)
+    straight = np.empty(n * n, dtype=bool)
+    for s in range(0, n * n, 23):
+        k = order[s : s + 23]
+        got[k], straight[k] = lazy.entries(ii[k], jj[k], stop)
+    assert np.array_equal(got.reshape(n, n), dense)
+    for k in np.flatnonzero(straight).tolist():
+        i, j = divmod(k, n)
+        assert np.array_equal(lazy.path(i, j, stop), lazy.straight_leg(i, j, stop))
+    pairs = GeodesicOracle(fs, pts).pair_distances(ii, jj, stop)
+    assert np.array_equal(pairs, _pairs_from_tables(GeodesicOracle(fs, pts), ii, jj, stop))
+
+
+@S.fast(40)
+@given(S.scenes(min_points=2, max_points=8), st.sampled_from([0.0, 0.05, 0.5]))
+def test_entries_and_pairs_without_the_matrix_are_its_entries(scene, stop: float) -> None:
+    dom, pts = scene
+    _lazy_queries_agree(dom, pts, 0.0, stop)
+
+
+@pytest.mark.parametrize(("seed", "radius"), [(0, 0.0), (1, 0.0), (2, 0.3), (3, 0.3), (4, 0.15)])
+def test_entries_and_pairs_on_larger_fields(seed: int, radius: float) -> None:
+    dom, pts = _random_field(seed, 28, radius)
+    _lazy_queries_agree(dom, pts, radius, 2 * radius)
+
+
+@pytest.mark.parametrize(("seed", "radius"), [(5, 0.0), (6, 0.3)])
+def test_paths_without_the_matrix_are_the_dense_ones(seed: int, radius: float) -> None:
+    dom, pts = _random_field(seed, 16, radius)
+    fs = dom.free_space(radius)
+    stop = 2 * radius
+    full = GeodesicOracle(fs, pts)
+    assert full.to_reflex.shape[0] == len(pts)  # every row first: path() from the tables
+    lazy = GeodesicOracle(fs, pts)
+    starts = pts + np.random.default_rng(seed).normal(scale=0.05, size=pts.shape)
+    starts = starts[shapely.covers(fs.polygon, shapely.points(starts))]
+    for i in range(len(pts)):
+        for j in range(len(pts)):
+            assert np.array_equal(lazy.path(i, j, stop), full.path(i, j, stop))
+    for p in starts[:6]:
+        for j in range(len(pts)):
+            two = GeodesicOracle(fs, np.array([p, pts[j]])).path(0, 1, stop)
+            assert np.array_equal(lazy.path_from(p, j, stop), two)
+
+
+def test_a_row_computes_no_matrix_and_few_rows() -> None:
+    dom, pts = _random_field(7, 200, 0.0)
+    o = GeodesicOracle(dom.free_space(0.0), pts)
+    src = np.zeros(len(pts), dtype=np.int64)
+    row = o.pair_distances(src, np.arange(len(pts)))
+    assert "distances" not in o.__dict__  # the cached matrix was never built
+    assert int(o._has_row.sum()) == 1  # only the source's own row
+    want = _pairs_from_tables(GeodesicOracle(dom.free_space(0.0), pts), src, np.arange(len(pts)), 0)
+    assert np.array_equal(row, want)

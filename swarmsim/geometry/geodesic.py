@@ -24,6 +24,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path as _csgraph_shortest_path
+from scipy.spatial import cKDTree
 
 from swarmsim.geometry.domain import FreeSpace
 from swarmsim.geometry.predicates import tangent_to_wedge
@@ -34,6 +35,7 @@ __all__ = [
     "VisibilityGraph",
     "geodesic_distance",
     "min_plus",
+    "reflex_gap",
     "shortest_path",
     "visibility_graph",
 ]
@@ -174,6 +176,39 @@ def visibility_graph(fs: FreeSpace) -> VisibilityGraph:
     return vg
 
 
+# Points per block of rows (each point against every reflex vertex at once).
+_ROW_BLOCK = 4096
+# Pairs per block of the via search: work arrays of (block, R) float64.
+_PAIR_BLOCK = 1 << 14
+# Every path from a point via a reflex vertex is at least as long as the way to the nearest
+# reflex vertex; this factor absorbs the rounding of the sums that make such a length.
+_SURE = 1.0 - 1e-9
+
+
+def _reflex_tree(fs: FreeSpace) -> cKDTree | None:
+    """A KD-tree over the reflex vertices of ``fs`` (None without any), cached."""
+    if "reflex_tree" not in fs._cache:
+        g = visibility_graph(fs)
+        fs._cache["reflex_tree"] = cKDTree(g.points) if len(g.nodes) else None
+    tree = fs._cache["reflex_tree"]
+    assert tree is None or isinstance(tree, cKDTree)
+    return tree
+
+
+def reflex_gap(fs: FreeSpace, points: ArrayLike) -> NDArray[np.float64]:
+    """Distance from each point to the nearest reflex vertex of ``fs`` (inf: none), (P,).
+
+    A lower bound (up to rounding) on every path from the point that bends at a reflex
+    vertex, hence: a visible straight leg shorter than this is a shortest path.
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    tree = _reflex_tree(fs)
+    if tree is None or not len(pts):
+        return np.full(len(pts), np.inf)
+    gap, _ = tree.query(pts)
+    return np.asarray(gap, dtype=np.float64)
+
+
 class GeodesicOracle:
     """Geodesic distances and shortest paths among a fixed set of points in ``F``.
 
@@ -185,9 +220,24 @@ class GeodesicOracle:
 
     Notes
     -----
-    Construction costs O(N R V) for the visibility of points to reflex vertices and
-    O(N R^2) for the min-plus product with the reflex distances; the N x N matrix costs
-    O(N^2 V + N^2 R) more and is computed on first use.
+    Construction builds only the reflex-vertex graph (cached per free space).  Queries
+    compute what they need and keep it:
+
+    - a point's *row*: its tangent visibility to every reflex vertex
+      (:attr:`to_reflex_direct`) and its geodesic distance to each (:attr:`to_reflex`, a
+      min-plus product with the graph's distances): O(R) visibility tests and O(R^2) time;
+    - whether a point sees one reflex vertex along a tangent (an (N, R) int8 table);
+    - for a disc target that meets the boundary of ``F``, its last legs (:meth:`_reach`).
+
+    The length from ``i`` to ``j`` via reflex vertices is ``min_u to_reflex[i, u] +
+    |u p_j|`` over the ``u`` that ``p_j`` sees along a tangent (:meth:`_via`): with ``i``'s
+    row, the ``u`` are tried in ascending order of that sum, so a target costs a few
+    visibility tests instead of a row.  A pair whose visible straight segment is shorter
+    than the way from ``i`` to its nearest reflex vertex needs no such length at all.  So
+    selected pairs, rows and columns cost O(P R) arithmetic and a few visibility tests per
+    pair, O(N R) memory at most, and are bit for bit the entries of the dense matrices
+    (:attr:`distances`, :meth:`contact_distances`), which take O(N R V) tests and
+    O(N^2 R) time and memory.
     """
 
     def __init__(self, fs: FreeSpace, points: ArrayLike) -> None:
@@ -196,32 +246,85 @@ class GeodesicOracle:
         pts = np.array(points, dtype=np.float64).reshape(-1, 2)
         pts.setflags(write=False)
         self.points = pts
-        n, g = len(pts), self.graph
-        r = len(g.nodes)
-        # Tangent visibility of every point to every reflex vertex.
-        qi = np.repeat(np.arange(n), r)
-        ri = np.tile(np.arange(r), n)
-        d = pts[qi] - g.points[ri]
-        cand = tangent_at(fs, g.nodes[ri], g.points[ri], pts[qi])
-        coincide = (d[:, 0] == 0) & (d[:, 1] == 0)
-        qi, ri = qi[cand], ri[cand]
-        vis = segments_visible(fs, pts[qi], g.points[ri], None, g.nodes[ri])
-        lens = np.full((n, r), np.inf)
-        lens[qi[vis], ri[vis]] = np.hypot(*(pts[qi[vis]] - g.points[ri[vis]]).T)
-        lens[coincide.reshape(n, r)] = 0.0
-        lens.setflags(write=False)
-        #: (N, R) straight length from each point to each tangent-visible reflex vertex.
-        self.to_reflex_direct = lens
-        to_reflex = min_plus(lens, g.dist) if r else np.zeros((n, 0))
-        to_reflex.setflags(write=False)
-        #: (N, R) geodesic distance from each point to each reflex vertex.
-        self.to_reflex = to_reflex
+        n, r = len(pts), len(self.graph.nodes)
+        # Tangent visibility of point i to reflex node u: 0 not known yet, 1 seen, 2 not.
+        self._sees = np.zeros((n, r), dtype=np.int8)
+        self._has_row = np.zeros(n, dtype=bool)
+        # Rows, valid where _has_row; np.empty commits memory only as rows are written.
+        self._lens = np.empty((n, r))
+        self._to = np.empty((n, r))
+        self._gap: NDArray[np.float64] | None = None
+        self._near_cache: dict[float, NDArray[np.bool_]] = {}
         self._reach_cache: dict[float, _Reach] = {}
         self._rim_cache: dict[float, dict[int, tuple[NDArray[np.float64], NDArray[np.int64]]]] = {}
 
     @property
     def n_points(self) -> int:
         return int(self.points.shape[0])
+
+    @property
+    def to_reflex_direct(self) -> NDArray[np.float64]:
+        """(N, R) straight length from each point to each reflex vertex it sees along a
+        tangent (inf elsewhere; 0 where it stands on one); computes every row."""
+        self._ensure_rows(np.arange(self.n_points))
+        out = self._lens.view()
+        out.setflags(write=False)
+        return out
+
+    @property
+    def to_reflex(self) -> NDArray[np.float64]:
+        """(N, R) geodesic distance from each point to each reflex vertex; computes every
+        row."""
+        self._ensure_rows(np.arange(self.n_points))
+        out = self._to.view()
+        out.setflags(write=False)
+        return out
+
+    def reflex_gap(self) -> NDArray[np.float64]:
+        """(N,) distance from each point to its nearest reflex vertex (see
+        :func:`reflex_gap`)."""
+        if self._gap is None:
+            gap = reflex_gap(self.fs, self.points)
+            gap.setflags(write=False)
+            self._gap = gap
+        return self._gap
+
+    def _test_sees(self, qi: NDArray[np.int64], ri: NDArray[np.int64]) -> None:
+        """Record whether point ``qi[k]`` sees reflex node ``ri[k]`` along a tangent."""
+        fs, g, pts = self.fs, self.graph, self.points
+        cand = tangent_at(fs, g.nodes[ri], g.points[ri], pts[qi])
+        vis = np.zeros(len(qi), dtype=bool)
+        k = np.flatnonzero(cand)
+        if len(k):
+            vis[k] = segments_visible(fs, pts[qi[k]], g.points[ri[k]], None, g.nodes[ri[k]])
+        self._sees[qi, ri] = np.where(vis, 1, 2).astype(np.int8)
+
+    def _ensure_rows(self, idx: ArrayLike) -> None:
+        """Compute the rows (:attr:`to_reflex_direct`, :attr:`to_reflex`) of points ``idx``."""
+        ix = np.asarray(idx, dtype=np.int64).ravel()
+        todo = np.unique(ix[~self._has_row[ix]])
+        if not len(todo):
+            return
+        g = self.graph
+        r = len(g.nodes)
+        for s in range(0, len(todo), _ROW_BLOCK):
+            part = todo[s : s + _ROW_BLOCK]
+            if r:
+                m = len(part)
+                qi = np.repeat(part, r)
+                ri = np.tile(np.arange(r), m)
+                ask = np.flatnonzero(self._sees[qi, ri] == 0)
+                if len(ask):
+                    self._test_sees(qi[ask], ri[ask])
+                seen = self._sees[qi, ri] == 1
+                d = self.points[qi] - g.points[ri]
+                flat = np.full(len(qi), np.inf)
+                flat[seen] = np.hypot(*d[seen].T)
+                flat[(d[:, 0] == 0) & (d[:, 1] == 0)] = 0.0
+                lens = flat.reshape(m, r)
+                self._lens[part] = lens
+                self._to[part] = min_plus(lens, g.dist)
+            self._has_row[part] = True
 
     def direct_visible(self, i: ArrayLike, j: ArrayLike) -> NDArray[np.bool_]:
         """Whether the segments ``points[i] points[j]`` lie in ``F``; shape of ``i``."""
@@ -257,24 +360,36 @@ class GeodesicOracle:
             return self.distances
         return self._pair_matrix(stop=stop)
 
-    def _reach(self, stop: float) -> _Reach:
-        """The last legs into the discs of radius ``stop``, from every reflex vertex."""
-        cached = self._reach_cache.get(stop)
-        if cached is not None:
-            return cached
-        n = self.n_points
+    def _near(self, stop: float) -> NDArray[np.bool_]:
+        """(N,) whether each point's disc of radius ``stop`` meets the boundary of ``F``."""
+        near = self._near_cache.get(stop)
+        if near is None:
+            near = np.zeros(self.n_points, dtype=bool)
+            if self.n_points and not self.fs.is_empty:
+                clearance = shapely.distance(self.fs.polygon.boundary, shapely.points(self.points))
+                # Rounding may put a disc that only touches the boundary among the near
+                # ones: harmless, they are computed exactly too.
+                near = clearance < stop * (1 + 1e-9)
+            near.setflags(write=False)
+            self._near_cache[stop] = near
+        return near
+
+    def _reach(self, stop: float, targets: ArrayLike | None = None) -> _Reach:
+        """The last legs into the discs of radius ``stop`` about the near ``targets``
+        (default: every near point), from every reflex vertex."""
+        reach = self._reach_cache.get(stop)
+        if reach is None:
+            reach = _Reach(stop=stop, near=self._near(stop), last={}, ends={})
+            self._reach_cache[stop] = reach
+        want = np.flatnonzero(reach.near) if targets is None else np.asarray(targets, np.int64)
+        idx = np.array([j for j in np.unique(want).tolist() if j not in reach.last], np.int64)
+        if not len(idx):
+            return reach
+        self._ensure_rows(idx)
         g = self.graph
-        last = np.maximum(self.to_reflex_direct - stop, 0.0)
-        near = np.zeros(n, dtype=bool)
-        ends: dict[int, NDArray[np.float64]] = {}
-        if n and not self.fs.is_empty:
-            clearance = shapely.distance(self.fs.polygon.boundary, shapely.points(self.points))
-            # Rounding may put a disc that only touches the boundary among the near ones:
-            # harmless, they are computed exactly too.
-            near = clearance < stop * (1 + 1e-9)
-        idx = np.flatnonzero(near)
-        r = len(g.nodes)
-        if len(idx) and r:
+        last = np.maximum(self._lens[idx] - stop, 0.0)
+        end = None
+        if len(g.nodes):
             # Where a reflex vertex sees the target, the radial leg is already the shortest
             # (no point of the disc is nearer than the radial point): only the others need
             # the other candidates.
@@ -283,17 +398,17 @@ class GeodesicOracle:
             gap = np.hypot(rel[..., 0], rel[..., 1])
             radial = pj + rel * (stop / np.where(gap > 0, gap, 1.0))[..., None]
             end = np.where((gap <= stop)[..., None], g.points[None, :, :], radial)
-            k, v = np.nonzero(~np.isfinite(last[idx]))
+            k, v = np.nonzero(~np.isfinite(last))
             if len(k):
                 length, far = self._reach_many(g.points[v], g.nodes[v], idx[k], stop)
-                last[idx[k], v] = length
+                last[k, v] = length
                 end[k, v] = far
-            for row, j in enumerate(idx.tolist()):
-                ends[j] = end[row]
         last.setflags(write=False)
-        out = _Reach(stop=stop, last=last, near=near, ends=ends)
-        self._reach_cache[stop] = out
-        return out
+        for row, j in enumerate(idx.tolist()):
+            reach.last[j] = last[row]
+            if end is not None:
+                reach.ends[j] = end[row]
+        return reach
 
     def _rims(
         self, targets: NDArray[np.int64], stop: float
@@ -424,10 +539,78 @@ class GeodesicOracle:
         end[owner[best]] = pts[best]
         return length, end
 
+    def _via(
+        self, ii: NDArray[np.int64], jj: NDArray[np.int64], stop: float
+    ) -> NDArray[np.float64]:
+        """(P,) ``min_u to_reflex[i, u] + last[j, u]`` for the pairs: the shortest way from
+        ``i`` into the reach of ``j`` whose last straight leg starts at a reflex vertex
+        (inf: none), exactly the min-plus entry of the dense tables.
+
+        ``last[j, u]`` is ``max(|u p_j| - stop, 0)`` where ``p_j`` sees ``u`` along a
+        tangent (inf elsewhere); for a target whose disc meets the boundary it comes from
+        :meth:`_reach`.
+        """
+        out = np.full(len(ii), np.inf)
+        if not len(self.graph.nodes) or not len(ii):
+            return out
+        self._ensure_rows(ii)
+        near = self._near(stop)[jj] if stop > 0 else np.zeros(len(jj), dtype=bool)
+        tabled = self._has_row[jj] & ~near
+        sel = np.flatnonzero(near)
+        if len(sel):
+            reach = self._reach(stop, jj[sel])
+            for s in range(0, len(sel), _PAIR_BLOCK):
+                k = sel[s : s + _PAIR_BLOCK]
+                last = np.stack([reach.last[j] for j in jj[k].tolist()])
+                out[k] = (self._to[ii[k]] + last).min(axis=1)
+        sel = np.flatnonzero(tabled)
+        for s in range(0, len(sel), _PAIR_BLOCK):
+            k = sel[s : s + _PAIR_BLOCK]
+            out[k] = (self._to[ii[k]] + np.maximum(self._lens[jj[k]] - stop, 0.0)).min(axis=1)
+        sel = np.flatnonzero(~tabled & ~near)
+        for s in range(0, len(sel), _PAIR_BLOCK):
+            k = sel[s : s + _PAIR_BLOCK]
+            out[k] = self._via_search(ii[k], jj[k], stop)
+        return out
+
+    def _via_search(
+        self, a: NDArray[np.int64], b: NDArray[np.int64], stop: float
+    ) -> NDArray[np.float64]:
+        """:meth:`_via` for targets without a row (and not near): the reflex vertices are
+        tried in ascending order of ``to_reflex[a, u] + max(|u p_b| - stop, 0)``; the first
+        one ``p_b`` sees along a tangent gives the minimum over those it sees."""
+        g = self.graph
+        r = len(g.nodes)
+        dx = self.points[b, 0][:, None] - g.points[None, :, 0]
+        dy = self.points[b, 1][:, None] - g.points[None, :, 1]
+        vals = self._to[a] + np.maximum(np.hypot(dx, dy) - stop, 0.0)
+        # A target standing on a reflex vertex counts it at length 0, seen or not.
+        on = (dx == 0) & (dy == 0)
+        out = np.full(len(a), np.inf)
+        live = np.arange(len(a))
+        while len(live):
+            u = np.argmin(vals[live], axis=1)
+            best = vals[live, u]
+            state = self._sees[b[live], u]
+            done = (state == 1) | on[live, u] | ~np.isfinite(best)
+            out[live[done]] = best[done]
+            blocked = ~done & (state == 2)
+            vals[live[blocked], u[blocked]] = np.inf
+            ask = ~done & (state == 0)
+            if ask.any():
+                key = np.unique(b[live[ask]] * r + u[ask])
+                self._test_sees(key // r, key % r)
+            live = live[~done]
+        return out
+
     def _pair_matrix(self, stop: float) -> NDArray[np.float64]:
         n = self.n_points
         reach = self._reach(stop) if stop > 0 else None
-        last = reach.last if reach is not None else self.to_reflex_direct
+        last = self.to_reflex_direct
+        if reach is not None:
+            last = np.maximum(last - stop, 0.0)
+            for j, row in reach.last.items():
+                last[j] = row
         via = min_plus(self.to_reflex, last.T)
         eu = np.hypot(*(self.points[:, None, :] - self.points[None, :, :]).transpose(2, 0, 1))
         out = via.copy()
@@ -460,6 +643,28 @@ class GeodesicOracle:
         out.setflags(write=False)
         return out
 
+    def _direct_terms(
+        self, ii: NDArray[np.int64], jj: NDArray[np.int64], stop: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The straight leg's length and the bar a detour must pass to lose to it, (P,)."""
+        eu = np.hypot(*(self.points[ii] - self.points[jj]).T)
+        direct = np.maximum(eu - stop, 0.0)
+        return direct, direct + 1e-12 * eu
+
+    def _reach_pairs(
+        self,
+        ii: NDArray[np.int64],
+        jj: NDArray[np.int64],
+        out: NDArray[np.float64],
+        bar: NDArray[np.float64],
+        stop: float,
+    ) -> None:
+        """Shorten ``out`` in place by the straight legs into targets near the boundary."""
+        idx = np.flatnonzero(self._near(stop)[jj] & (out > bar) & (ii != jj))
+        if len(idx):
+            length, _ = self._reach_many(self.points[ii[idx]], None, jj[idx], stop, out[idx])
+            out[idx] = np.minimum(out[idx], length)
+
     def pair_distances(self, i: ArrayLike, j: ArrayLike, stop: float = 0.0) -> NDArray[np.float64]:
         """Distances for selected pairs only, as :meth:`contact_distances` defines them.
 
@@ -471,34 +676,100 @@ class GeodesicOracle:
         Returns
         -------
         ndarray of shape (P,), float64
+            The length from ``i`` to ``j``'s reach via reflex vertices, or the straight
+            one where it is visible and shorter by more than ``1e-12`` of it.  (The dense
+            matrices also take the detour from ``j`` to ``i`` into account, and are
+            symmetric for ``stop = 0``: their entries may differ from these in the last
+            bits; :meth:`entries` gives theirs.)
 
         Notes
         -----
-        O(P R) plus one visibility test per pair: the way to go when N x N is too big.
+        O(P R) plus a few visibility tests per pair, and a row per distinct ``i`` that
+        needs a detour (class notes): the way to go when N x N is too big.
         """
         ii = np.asarray(i, dtype=np.int64).ravel()
         jj = np.asarray(j, dtype=np.int64).ravel()
         out = np.full(len(ii), np.inf)
-        reach = self._reach(stop) if stop > 0 else None
-        table = reach.last if reach is not None else self.to_reflex_direct
-        for s in range(0, len(ii), 4096):
-            a, b = ii[s : s + 4096], jj[s : s + 4096]
-            last = table[b]
-            if last.shape[1]:
-                out[s : s + 4096] = (self.to_reflex[a] + last).min(axis=1)
-        eu = np.hypot(*(self.points[ii] - self.points[jj]).T)
-        direct = np.maximum(eu - stop, 0.0)
-        need = out > direct + 1e-12 * eu
-        idx = np.flatnonzero(need)
+        direct, bar = self._direct_terms(ii, jj, stop)
+        off = ii != jj
+        # Every detour is longer than the straight leg here: only its visibility matters.
+        sure = self.reflex_gap()[ii] * _SURE > bar
+        idx = np.flatnonzero(sure & off)
         vis = self.direct_visible(ii[idx], jj[idx])
         out[idx[vis]] = direct[idx[vis]]
-        if reach is not None:
-            idx = np.flatnonzero(reach.near[jj] & (out > direct + 1e-12 * eu) & (ii != jj))
-            if len(idx):
-                length, _ = self._reach_many(self.points[ii[idx]], None, jj[idx], stop, out[idx])
-                out[idx] = np.minimum(out[idx], length)
-        out[ii == jj] = 0.0
+        rest = np.flatnonzero(off & ~np.isin(np.arange(len(ii)), idx[vis]))
+        out[rest] = self._via(ii[rest], jj[rest], stop)
+        ask = rest[~sure[rest] & (out[rest] > bar[rest])]
+        vis = self.direct_visible(ii[ask], jj[ask])
+        out[ask[vis]] = direct[ask[vis]]
+        if stop > 0:
+            self._reach_pairs(ii, jj, out, bar, stop)
+        out[~off] = 0.0
         return out
+
+    def entries(
+        self, i: ArrayLike, j: ArrayLike, stop: float = 0.0
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Entries ``[i, j]`` of :meth:`contact_distances` (``stop``), bit for bit, without
+        the matrix, and where the straight leg is the shortest path.
+
+        Parameters
+        ----------
+        i, j : array_like of shape (P,), int
+        stop : float
+
+        Returns
+        -------
+        values : ndarray of shape (P,), float64
+        straight : ndarray of shape (P,), bool
+            True where :meth:`path` ``(i, j, stop)`` is the straight leg
+            (:meth:`straight_leg`): the segment is visible, every detour is no shorter,
+            and the target's disc does not meet the boundary.
+
+        Notes
+        -----
+        As :meth:`pair_distances`; detours are looked for in both directions, as the dense
+        matrix does.
+        """
+        ii = np.asarray(i, dtype=np.int64).ravel()
+        jj = np.asarray(j, dtype=np.int64).ravel()
+        p = len(ii)
+        direct, bar = self._direct_terms(ii, jj, stop)
+        off = ii != jj
+        near = self._near(stop)[jj] if stop > 0 else np.zeros(p, dtype=bool)
+        gap = self.reflex_gap()
+        sure = np.minimum(gap[ii], gap[jj]) * _SURE > bar
+        out = np.full(p, np.inf)
+        back = np.full(p, np.inf)
+        straight = np.zeros(p, dtype=bool)
+        idx = np.flatnonzero(sure & off)
+        vis = self.direct_visible(ii[idx], jj[idx])
+        good = idx[vis]
+        out[good] = back[good] = direct[good]
+        straight[good] = ~near[good]
+        rest = np.flatnonzero(off & ~np.isin(np.arange(p), good))
+        via = self._via(ii[rest], jj[rest], stop)
+        via_back = self._via(jj[rest], ii[rest], stop)
+        out[rest], back[rest] = via, via_back
+        ask = ~sure[rest] & ((via > bar[rest]) | (via_back > bar[rest]))
+        k = rest[ask]
+        vis = self.direct_visible(ii[k], jj[k])
+        k = k[vis]
+        out[k] = np.minimum(out[k], direct[k])
+        back[k] = np.minimum(back[k], direct[k])
+        straight[k] = (direct[k] <= via[ask][vis]) & ~near[k]
+        if stop > 0:
+            self._reach_pairs(ii, jj, out, bar, stop)
+        else:
+            out = np.minimum(out, back)
+        out[~off] = 0.0
+        straight[~off] = True
+        return out, straight
+
+    def straight_leg(self, i: int, j: int, stop: float = 0.0) -> NDArray[np.float64]:
+        """The straight leg from point ``i`` towards point ``j``, ending ``stop`` short:
+        :meth:`path` where :meth:`entries` says ``straight``."""
+        return _towards(np.array([self.points[i]]), self.points[j], stop)
 
     def path(self, i: int, j: int, stop: float = 0.0) -> NDArray[np.float64]:
         """A shortest path from point ``i`` towards point ``j``, as a polyline of shape (K, 2).
@@ -511,24 +782,53 @@ class GeodesicOracle:
         """
         pi, pj = self.points[i], self.points[j]
         eu = float(np.hypot(*(pj - pi)))
-        reach = self._reach(stop) if stop > 0 else None
-        if reach is not None and reach.near[j]:
-            return self._path_to_rim(i, j, reach)
-        last = np.maximum(self.to_reflex_direct[j] - stop, 0.0)
-        via = self.to_reflex[i] + last
-        best_via = float(via.min()) if len(via) else np.inf
+        if stop > 0 and self._near(stop)[j]:
+            return self._path_to_rim(i, j, self._reach(stop, [j]))
         direct = max(eu - stop, 0.0)
+        if i != j and self.reflex_gap()[i] * _SURE > direct:
+            # Every detour is longer: the straight leg wins wherever it is visible.
+            if self.direct_visible(np.array([i]), np.array([j]))[0]:
+                return _towards(np.array([pi]), pj, stop)
+        self._ensure_rows([i, j])
+        last = np.maximum(self._lens[j] - stop, 0.0)
+        via = self._to[i] + last
+        best_via = float(via.min()) if len(via) else np.inf
         if direct <= best_via and (i == j or self.direct_visible(np.array([i]), np.array([j]))[0]):
             return _towards(np.array([pi]), pj, stop)
         if not np.isfinite(best_via):
             raise ValueError(f"point {j} is unreachable from point {i}")
         return _towards(self.path_to_node(i, int(np.argmin(via))), pj, stop)
 
+    def path_from(self, p: ArrayLike, j: int, stop: float = 0.0) -> NDArray[np.float64]:
+        """A shortest path from an arbitrary point ``p`` of ``F`` towards point ``j``.
+
+        Bit for bit :meth:`path` ``(0, 1, stop)`` of the oracle over ``[p, points[j]]``;
+        the straight leg is returned without building that oracle when it certainly is a
+        shortest path (visible, shorter than the way to any reflex vertex, and ``j``'s disc
+        clear of the boundary).
+
+        Raises
+        ------
+        ValueError
+            If ``j`` is unreachable from ``p``.
+        """
+        start = np.array(p, dtype=np.float64).reshape(2)
+        pj = self.points[j]
+        if not (stop > 0 and self._near(stop)[j]):
+            direct = max(float(np.hypot(*(pj - start))) - stop, 0.0)
+            if (
+                reflex_gap(self.fs, start)[0] * _SURE > direct
+                and segments_visible(self.fs, start[None, :], pj[None, :])[0]
+            ):
+                return _towards(start[None, :], pj, stop)
+        return GeodesicOracle(self.fs, np.array([start, pj])).path(0, 1, stop)
+
     def path_to_node(self, i: int, w: int) -> NDArray[np.float64]:
         """A shortest path from point ``i`` to reflex node ``w`` (an index into
         ``graph.nodes``), as a polyline of shape (K, 2) without repeated points."""
         g = self.graph
-        u = int(np.argmin(self.to_reflex_direct[i] + g.dist[:, w]))
+        self._ensure_rows([i])
+        u = int(np.argmin(self._lens[i] + g.dist[:, w]))
         return _dedup(np.vstack([self.points[i][None, :], g.points[g.node_path(u, w)]]))
 
     def _path_to_rim(self, i: int, j: int, reach: _Reach) -> NDArray[np.float64]:
@@ -537,7 +837,8 @@ class GeodesicOracle:
         if i == j:
             return pi[None, :].copy()
         length, end = self._reach_many(pi[None, :], None, np.array([j]), reach.stop)
-        via = self.to_reflex[i] + reach.last[j]
+        self._ensure_rows([i])
+        via = self._to[i] + reach.last[j]
         best_via = float(via.min()) if len(via) else np.inf
         if length[0] <= best_via:
             if not np.isfinite(length[0]):
@@ -553,18 +854,18 @@ class _Reach:
 
     Attributes
     ----------
-    last : ndarray of shape (N, R), float64
-        Length of the shortest straight leg from each reflex vertex into each point's disc
-        (inf: none is seen).
     near : ndarray of shape (N,), bool
-        The disc meets the boundary of ``F`` (elsewhere ``last`` is the radial leg).
+        The disc meets the boundary of ``F`` (elsewhere the last leg is the radial one).
+    last : dict of int -> ndarray of shape (R,), float64
+        For the near points computed so far: the length of the shortest straight leg from
+        each reflex vertex into the point's disc (inf: none is seen).
     ends : dict of int -> ndarray of shape (R, 2)
-        For near points, where each of those legs ends.
+        For the same points, where each of those legs ends.
     """
 
     stop: float
-    last: NDArray[np.float64]
     near: NDArray[np.bool_]
+    last: dict[int, NDArray[np.float64]]
     ends: dict[int, NDArray[np.float64]]
 
 
