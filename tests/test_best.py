@@ -110,3 +110,35 @@ def test_refusals() -> None:
         swarmsim.plan(inst, "best", time_limit=-1.0)
     with pytest.raises(PlannerError, match="max_iterations"):
         swarmsim.plan(inst, "best", time_limit=None, max_iterations=None)
+
+
+def test_the_distances_the_search_reads_are_the_matrix_entries() -> None:
+    # best asks for distances pair by pair and keeps them: every one it ever read must be
+    # the dense matrix's entry, bit for bit.
+    from swarmsim.metrics import ContactMetric
+    from swarmsim.planners import best as best_module
+    from swarmsim.planners.nearest import NearestUnclaimed
+
+    inst = random_instance(12, n=45, holes=5, radius=0.1)
+    met = ContactMetric(inst.domain, inst.radius, inst.positions)
+    D = met.matrix()
+    claimed = np.zeros(inst.n_robots, dtype=bool)
+    claimed[list(inst.awake)] = True
+    finder = NearestUnclaimed(met, claimed)
+    dist = best_module._Distances(met, finder)
+    start = best_module.greedy_children(finder, inst.awake, inst.n_robots)
+    search = best_module._Search(start, inst.awake, dist, finder, np.random.default_rng(0))
+    found = best_module._anytime_search(
+        search,
+        0.0,
+        movable=True,
+        max_iterations=150,
+        time_limit=None,
+        exact_size=8,
+        temperature=0.0,
+        patience=40,
+    )
+    seen = [(i, j, v) for i, row in enumerate(dist.rows) for j, v in row.items()]
+    assert len(seen) > inst.n_robots
+    assert all(v == D[i, j] for i, j, v in seen)
+    assert found.score[0] <= max(best_module.evaluate_tree(start, inst.awake, D.tolist()))

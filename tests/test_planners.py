@@ -127,3 +127,27 @@ def test_unknown_planner_option_and_metric_are_clear_errors() -> None:
         swarmsim.plan(inst, method="greedy", foo=1)
     with pytest.raises(swarmsim.PlannerError, match="unknown metric 'euclid'"):
         swarmsim.plan(inst, method="greedy", metric="euclid")
+
+
+@pytest.mark.parametrize(
+    ("method", "options"),
+    [
+        ("greedy", {}),
+        ("best", {"time_limit": None, "max_iterations": 20}),
+        ("cfa", {"steiner": "none", "return_home": False}),
+    ],
+)
+def test_planner_metric_serves_the_lower_bounds(method: str, options: dict) -> None:
+    # The planner takes its metric from the cache the registry hands it; the bounds come
+    # from that metric and equal those of a fresh one.
+    from swarmsim.metrics import MetricCache
+
+    inst = random_instance(5, n=30, radius=0.1)
+    cache = MetricCache(inst.domain, inst.radius, "geodesic")
+    spec = swarmsim.planners.PLANNERS[method]
+    s = spec.fn(inst, metric="geodesic", metric_cache=cache, **{**spec.options, **options})
+    m = cache.find(s.robots)
+    assert m is not None
+    assert lower_bounds(inst, "geodesic", s.robots, oracle=m) == lower_bounds(
+        inst, "geodesic", s.robots
+    )

@@ -10,17 +10,29 @@ for the children ``c_1 .. c_k`` of ``v``.  A tree is evaluated in ``O(N)``.  The
 built from it (legs ``metric.leg(prev, child)``) has exactly these wake times, and
 :func:`swarmsim.verify` recomputes them from the legs.
 
+Distances without the matrix.  ``d`` is asked for pair by pair: the exact entries of the
+dense matrix, bit for bit (:meth:`~swarmsim.metrics.ContactMetric.entries`), computed when
+a move first needs them and kept; the nearest robots of a robot come from Euclidean
+candidate balls (:class:`~swarmsim.planners.nearest.NearestUnclaimed`).  Memory is O(N k)
+for k-nearest lists plus the pairs the search has touched, never N x N.
+
 Start.  The best of: the greedy rule (every free robot claims the nearest unclaimed sleeper,
-computed here on the same matrix, identical to planner ``greedy`` for point robots), the
+computed here on the same distances, identical to planner ``greedy`` for point robots), the
 ``cfa`` planner with ``steiner="none"`` and ``return_home=False`` (its wake legs in order,
 re-evaluated as a walk), and ``exact`` when there are at most ``exact_start`` sleepers.
 
 Moves, focused on the critical path (the chain from a root to the latest-woken robot, and
 the earlier siblings along it, which delay it):
 
-- ``relocate``: cut a subtree and re-insert it under any other robot at any position; the
-  best insertion is found exactly in ``O(sum of squared degrees)`` from the subtree
-  heights and the "outside" maxima (every subtree keeps its internal timing when moved);
+- ``relocate``: cut a subtree and re-insert it at the best place next to one of its
+  :data:`NEIGHBOURS` nearest robots (as a child of that robot, at any position, or of that
+  robot's waker) or back where it was; the best insertion is found exactly in ``O(sum of
+  squared degrees)`` of those wakers from the subtree heights and the "outside" maxima
+  (every subtree keeps its internal timing when moved).  Inserting after a robot outside
+  that neighbourhood is not tried: on swarms of at most ``NEIGHBOURS + 1`` robots every
+  robot is a neighbour and the move is the exhaustive one of the dense version; on larger
+  ones the two differ only where the dense version's best insertion lies after a far robot
+  (a subtree woken from across the domain), which the neighbourhood misses;
 - ``swap``: exchange the places of two robots in the tree (one critical, one of its nearest
   neighbours);
 - ``exact``: re-solve optimally, with :func:`~swarmsim.planners.exact.optimal_awakening_tree`,
@@ -69,21 +81,28 @@ import numpy as np
 
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
-from swarmsim.metrics import Metric, make_metric
+from swarmsim.metrics import ContactMetric, Metric, MetricCache
 from swarmsim.planners.exact import optimal_awakening_tree, tree_routes
+from swarmsim.planners.nearest import NearestUnclaimed, greedy_children
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Schedule
 
-__all__ = ["best", "evaluate_tree", "tree_from_schedule"]
+__all__ = ["NEIGHBOURS", "best", "evaluate_tree", "tree_from_schedule"]
 
 log = logging.getLogger(__name__)
 
 _TOPK = 10
 _INF = math.inf
+#: Robots next to which ``relocate`` tries to insert a moved subtree.
+NEIGHBOURS = 16
+# Nearest robots a swap partner is drawn from.
+_SWAP_NEAR = 8
 Children = list[list[int]]
+#: Distances by rows: ``Dl[i][j]`` (lists of a matrix, or rows filled on demand).
+DistRows = Sequence[Any]
 
 
-def evaluate_tree(children: Children, roots: Sequence[int], Dl: list[list[float]]) -> list[float]:
+def evaluate_tree(children: Children, roots: Sequence[int], Dl: DistRows) -> list[float]:
     """Wake times (length units) of the walk tree ``children`` rooted at ``roots``."""
     wake = [_INF] * len(children)
     stack = list(roots)
@@ -119,36 +138,85 @@ def tree_from_schedule(sched: Schedule, n: int) -> Children:
     return children
 
 
-def _greedy_tree(D: np.ndarray, awake: Sequence[int]) -> Children:
-    n = len(D)
-    claimed = np.zeros(n, dtype=bool)
-    claimed[list(awake)] = True
-    children: Children = [[] for _ in range(n)]
-    heap: list[tuple[float, int, int, int]] = []
-    seq = 0
-    for a in awake:
-        heap.append((0.0, seq, a, a))
-        seq += 1
-    heapq.heapify(heap)
-    left = n - len(awake)
-    while heap and left:
-        t, _, robot, anchor = heapq.heappop(heap)
-        row = np.where(claimed, np.inf, D[anchor])
-        j = int(np.argmin(row))
-        if not np.isfinite(row[j]):
-            continue
-        claimed[j] = True
-        left -= 1
-        children[robot].append(j)
-        arrive = t + float(D[anchor, j])
-        heapq.heappush(heap, (arrive, seq, robot, j))
-        heapq.heappush(heap, (arrive, seq + 1, j, j))
-        seq += 2
-    return children
+class _Row(dict[int, float]):
+    """Distances from one robot, filled on demand (a missing entry is computed)."""
+
+    __slots__ = ("_i", "_owner")
+
+    def __init__(self, owner: _Distances, i: int) -> None:
+        super().__init__()
+        self._owner = owner
+        self._i = i
+
+    def __missing__(self, j: int) -> float:
+        self._owner.prefetch([self._i], [j])
+        return dict.__getitem__(self, j)
+
+
+class _Distances:
+    """Exact distances between robots, the dense matrix's entries bit for bit, computed
+    when first asked for and kept: ``rows[i][j]``.
+
+    Parameters
+    ----------
+    metric : ContactMetric
+    finder : NearestUnclaimed
+        Its candidate lists seed the rows.
+    """
+
+    def __init__(self, metric: ContactMetric, finder: NearestUnclaimed) -> None:
+        self.metric = metric
+        self.rows = [_Row(self, i) for i in range(len(metric.points))]
+        ii, jj, vals = finder.known_pairs()
+        for i, j, v in zip(ii.tolist(), jj.tolist(), vals.tolist(), strict=True):
+            dict.__setitem__(self.rows[i], j, v)
+
+    def prefetch(self, ii: Sequence[int], jj: Sequence[int]) -> None:
+        """Compute the missing distances among the pairs ``(ii[k], jj[k])`` in one batch."""
+        rows = self.rows
+        todo = [(i, j) for i, j in zip(ii, jj, strict=True) if j not in rows[i]]
+        if not todo:
+            return
+        a = np.array([i for i, _ in todo], dtype=np.int64)
+        b = np.array([j for _, j in todo], dtype=np.int64)
+        vals, _ = self.metric.entries(a, b)
+        for i, j, v in zip(a.tolist(), b.tolist(), vals.tolist(), strict=True):
+            dict.__setitem__(rows[i], j, v)
+
+    def edges(self, children: Children) -> None:
+        """Prefetch the distances an evaluation of the tree ``children`` reads."""
+        ii: list[int] = []
+        jj: list[int] = []
+        for v, kids in enumerate(children):
+            prev = v
+            for c in kids:
+                ii.append(prev)
+                jj.append(c)
+                prev = c
+        self.prefetch(ii, jj)
+
+    def matrix(self, nodes: Sequence[int]) -> np.ndarray:
+        """The (m, m) matrix of distances among ``nodes``."""
+        m = len(nodes)
+        a = [x for x in nodes for _ in range(m)]
+        b = [y for _ in range(m) for y in nodes]
+        self.prefetch(a, b)
+        return np.array([[self.rows[x][y] for y in nodes] for x in nodes], dtype=np.float64)
+
+
+def _local_tree(
+    dist: _Distances, awake: Sequence[int], sleepers: Sequence[int]
+) -> tuple[float, dict[int, list[int]]]:
+    """:func:`optimal_awakening_tree` on the distances among ``awake + sleepers``, labelled
+    as the robots (the program sees only that submatrix)."""
+    nodes = [*awake, *sleepers]
+    k = len(awake)
+    tree = optimal_awakening_tree(dist.matrix(nodes), list(range(k)), list(range(k, len(nodes))))
+    return tree.value, {nodes[v]: [nodes[c] for c in kids] for v, kids in tree.children.items()}
 
 
 def _walk(
-    children: Children, roots: Sequence[int], Dl: list[list[float]], n: int
+    children: Children, roots: Sequence[int], Dl: DistRows, n: int
 ) -> tuple[list[float], list[int]]:
     """Wake times of the walk tree (as :func:`evaluate_tree`) and its traversal order."""
     W = [_INF] * n
@@ -169,7 +237,7 @@ def _walk(
     return W, order
 
 
-def _subtree_height(children: Children, u: int, Dl: list[list[float]]) -> float:
+def _subtree_height(children: Children, u: int, Dl: DistRows) -> float:
     """The latest wake time in u's subtree, in its own frame (u woken at 0)."""
     Wu: dict[int, float] = {u: 0.0}
     stack = [u]
@@ -222,23 +290,24 @@ def _outside_maxima(
 
 def _best_place(
     children: Children,
-    order: list[int],
-    Dl: list[list[float]],
+    wakers: list[int],
+    Dl: DistRows,
     u: int,
     Hu: float,
     W: list[float],
     A: list[float],
     OUT: list[float],
 ) -> tuple[float, int, int] | None:
-    """The insertion of u's subtree (height ``Hu``) with the least makespan.
+    """The insertion of u's subtree (height ``Hu``) under one of ``wakers`` with the least
+    makespan.
 
-    Returns (makespan, waker, position), ties broken by the lower local maximum; the
-    scan of a waker stops early once its earlier children alone exceed the best.
+    Returns (makespan, waker, position), ties broken by the lower local maximum, then by
+    the order of ``wakers``; the scan of a waker stops early once its earlier children
+    alone exceed the best.
     """
     best: tuple[float, int, int] | None = None
     best_loc = _INF
-    Du = [Dl[x][u] for x in range(len(W))]
-    for w in order:
+    for w in wakers:
         kids = children[w]
         base = max(OUT[w], W[w])
         if best is not None and base > best[0]:
@@ -249,7 +318,7 @@ def _best_place(
         prev = w
         tprev = W[w]
         for p in range(k + 1):
-            tu = tprev + Du[prev]
+            tu = tprev + Dl[prev][u]
             val = tu + Hu
             t = tu
             q = u
@@ -279,25 +348,32 @@ class _Search:
     """The mutable tree and the moves."""
 
     def __init__(
-        self, children: Children, roots: Sequence[int], D: np.ndarray, rng: np.random.Generator
+        self,
+        children: Children,
+        roots: Sequence[int],
+        dist: _Distances,
+        finder: NearestUnclaimed,
+        rng: np.random.Generator,
     ) -> None:
         self.n = len(children)
         self.roots = list(roots)
         self.is_root = [False] * self.n
         for r in self.roots:
             self.is_root[r] = True
-        self.D = D
-        self.Dl: list[list[float]] = D.tolist()
+        self.dist = dist
+        self.Dl = dist.rows
+        self.finder = finder
         self.rng = rng
         self.children = [list(c) for c in children]
         self.parent = [-1] * self.n
         self._reparent()
+        dist.edges(self.children)
         self.wake = evaluate_tree(self.children, self.roots, self.Dl)
         self.score = _score(self.wake)
-        # Nearest neighbours for the swap move.
-        k = min(8, self.n - 1)
-        order = np.argsort(D, axis=1, kind="stable")
-        self.near = [[int(j) for j in order[i] if j != i][:k] for i in range(self.n)]
+
+    def near(self, u: int) -> list[int]:
+        """The nearest robots of ``u``, partners of the swap move."""
+        return self.finder.k_nearest(u, min(_SWAP_NEAR, self.n - 1))
 
     def _reparent(self) -> None:
         for v in range(self.n):
@@ -339,12 +415,48 @@ class _Search:
         The tree is left with u cut out; the caller re-inserts it.
         """
         children = self.children
-        children[self.parent[u]].remove(u)
+        v = self.parent[u]
+        children[v].remove(u)
         W, order = _walk(children, self.roots, self.Dl, self.n)
         Hu = _subtree_height(children, u, self.Dl)
         A = _subtree_maxima(W, order, self.parent)
         OUT = _outside_maxima(children, self.roots, order, A, W)
-        return _best_place(children, order, self.Dl, u, Hu, W, A, OUT)
+        wakers = self._wakers(u, v, W, order)
+        return _best_place(children, wakers, self.Dl, u, Hu, W, A, OUT)
+
+    def _wakers(self, u: int, v: int, W: list[float], order: list[int]) -> list[int]:
+        """The robots under which ``relocate`` tries u's subtree, in ``order`` (u's subtree
+        is cut out): u's old waker ``v``, and as robots after which u would be woken (and
+        their wakers), u's :data:`NEIGHBOURS` nearest robots and the :data:`NEIGHBOURS`
+        that could reach u first by a lower bound (wake time plus Euclidean distance less
+        the contact distance: idle robots elsewhere).  Their distances to and from u are
+        prefetched."""
+        if self.n - 1 <= NEIGHBOURS:
+            wakers = order  # every robot is a neighbour
+        else:
+            near = self.finder.k_nearest(u, NEIGHBOURS)
+            pts = self.finder.metric.points
+            eu = np.hypot(*(pts[order] - pts[u]).T)
+            soon = np.asarray(W)[order] + np.maximum(eu - self.finder.metric.stop, 0.0)
+            if len(order) > NEIGHBOURS:
+                first = np.argpartition(soon, NEIGHBOURS)[:NEIGHBOURS]
+            else:
+                first = np.arange(len(order))
+            after = [*near, *(order[k] for k in first.tolist())]
+            pick = {v, *after, *(self.parent[x] for x in after if not self.is_root[x])}
+            pick = {w for w in pick if math.isfinite(W[w])}
+            rank = {x: i for i, x in enumerate(order) if x in pick}
+            wakers = sorted(rank, key=rank.__getitem__)
+        ii: list[int] = []
+        jj: list[int] = []
+        for w in wakers:
+            ii.append(w)
+            jj.append(u)
+            for c in self.children[w]:
+                ii += [c, u]
+                jj += [u, c]
+        self.dist.prefetch(ii, jj)
+        return wakers
 
     def relocate(self, u: int) -> tuple[int, int]:
         """Move u's subtree to its best place; returns the old (waker, position)."""
@@ -372,7 +484,7 @@ class _Search:
             x = stack.pop()
             inside.add(x)
             stack.extend(self.children[x])
-        cands = [w for w in self.near[u] if w not in inside]
+        cands = [w for w in self.near(u) if w not in inside]
         if not cands:
             return
         w = cands[int(self.rng.integers(len(cands)))]
@@ -382,6 +494,22 @@ class _Search:
         self.parent[u] = w
 
     # -- swap ------------------------------------------------------------------------
+    def adjacent(self, ys: Sequence[int], ii: list[int], jj: list[int]) -> None:
+        """Append the legs an evaluation reads next to each robot of ``ys`` (from its
+        waker or previous sibling, to its next sibling and to its first child)."""
+        for y in ys:
+            if not self.is_root[y]:
+                sib = self.children[self.parent[y]]
+                k = sib.index(y)
+                ii.append(sib[k - 1] if k else self.parent[y])
+                jj.append(y)
+                if k + 1 < len(sib):
+                    ii.append(y)
+                    jj.append(sib[k + 1])
+            if self.children[y]:
+                ii.append(y)
+                jj.append(self.children[y][0])
+
     def swap(self, u: int, w: int) -> None:
         """Exchange the places of robots u and w (neither a root); an involution."""
         pu, pw = self.parent[u], self.parent[w]
@@ -420,13 +548,13 @@ class _Search:
             return None
         v, i, S = chosen
         prev = self.children[v][i - 1] if i > 0 else v
-        tree = optimal_awakening_tree(self.D, [prev], S)
-        if not math.isfinite(tree.value):
+        value, tree = _local_tree(self.dist, [prev], S)
+        if not math.isfinite(value):
             return None
         old = self.snapshot()
-        self.children[v] = self.children[v][:i] + list(tree.children.get(prev, []))
+        self.children[v] = self.children[v][:i] + list(tree.get(prev, []))
         for z in S:
-            self.children[z] = list(tree.children.get(z, []))
+            self.children[z] = list(tree.get(z, []))
         self._reparent()
         return old
 
@@ -454,6 +582,7 @@ def best(
     exact_size: int = 10,
     temperature: float = 0.0,
     patience: int = 200,
+    metric_cache: MetricCache | None = None,
 ) -> Schedule:
     """Anytime local search over awakening trees (geodesic metric, no Steiner robots).
 
@@ -477,6 +606,8 @@ def best(
         Simulated-annealing temperature relative to the makespan (0: descent only).
     patience : int
         Iterations without improvement before a kick from the best tree.
+    metric_cache : MetricCache, optional
+        Where to take the metric from (the registry passes one; the lower bounds reuse it).
 
     Returns
     -------
@@ -495,18 +626,22 @@ def best(
     t_start = time.perf_counter()
     awake = list(instance.awake)
     sleepers = [int(i) for i in instance.sleeping]
-    met = make_metric(instance.domain, instance.radius, instance.positions, metric)
-    D = np.array(met.matrix(), dtype=np.float64)
-    _check_reachable(D, awake, sleepers)
-    starts = _start_trees(instance, metric, D, awake, sleepers, exact_start)
-    start_ms, start = _pick_start(starts, awake, D, instance.speed)
+    cache = metric_cache or MetricCache(instance.domain, instance.radius, metric)
+    met = cache.get(instance.positions)
+    assert isinstance(met, ContactMetric)  # the geodesic metric, checked above
+    floor = _farthest(met, awake, sleepers)
+    claimed = np.zeros(instance.n_robots, dtype=bool)
+    claimed[awake] = True
+    finder = NearestUnclaimed(met, claimed)
+    dist = _Distances(met, finder)
+    starts = _start_trees(instance, metric, cache, finder, dist, awake, sleepers, exact_start)
+    start_ms, start = _pick_start(starts, awake, dist, instance.speed)
     # An exact start is optimal for the model (for point robots: optimal), and so is a
     # tree meeting the farthest-sleeper lower bound (length units).
     # (A start that ties with the exact tree is just as optimal.)
     optimal = "exact" in start_ms and start_ms[start] <= start_ms["exact"] * (1 + 1e-12)
-    floor = float(D[np.ix_(awake, sleepers)].min(axis=0).max()) if sleepers else 0.0
     found = _anytime_search(
-        _Search(starts[start], awake, D, np.random.default_rng(seed)),
+        _Search(starts[start], awake, dist, finder, np.random.default_rng(seed)),
         floor,
         movable=len(sleepers) >= 2 and not optimal,
         max_iterations=max_iterations,
@@ -572,46 +707,59 @@ def _check_options(
         raise PlannerError(f"best option patience must be an integer >= 1, got {patience!r}")
 
 
-def _check_reachable(D: np.ndarray, awake: list[int], sleepers: list[int]) -> None:
-    """Raise :class:`PlannerError` when some sleeper is out of every awake robot's reach."""
-    if sleepers and not np.isfinite(D[np.ix_(awake + sleepers, sleepers)]).all():
-        # A sleeper is reachable only if some robot reaches it; all robots share F's
-        # components, so an infinite entry from an awake robot means unreachable.
-        reach = np.asarray(np.isfinite(D[awake]).any(axis=0), dtype=bool)
-        if not reach[sleepers].all():
-            raise PlannerError("best: some sleeper cannot be reached by any awake robot")
+def _farthest(met: ContactMetric, awake: list[int], sleepers: list[int]) -> float:
+    """The farthest-sleeper lower bound in length units, from the awake robots' rows.
+
+    Raises
+    ------
+    PlannerError
+        Some sleeper is out of every awake robot's reach.
+    """
+    if not sleepers:
+        return 0.0
+    k = len(awake)
+    reach = met.pairs(np.repeat(awake, len(sleepers)), np.tile(sleepers, k))
+    reach = reach.reshape(k, len(sleepers)).min(axis=0)
+    if not np.isfinite(reach).all():
+        raise PlannerError("best: some sleeper cannot be reached by any awake robot")
+    return float(reach.max())
 
 
 def _start_trees(
     instance: Instance,
     metric: str,
-    D: np.ndarray,
+    cache: MetricCache,
+    finder: NearestUnclaimed,
+    dist: _Distances,
     awake: list[int],
     sleepers: list[int],
     exact_start: int,
 ) -> dict[str, Children]:
-    """The start trees by planner: greedy, cfa (when it plans), exact (few sleepers)."""
-    n = instance.n_robots
-    starts: dict[str, Children] = {"greedy": _greedy_tree(D, awake)}
-    try:
-        from swarmsim.planners.registry import plan
+    """The start trees by planner: greedy, cfa (when it plans), exact (few sleepers).
 
-        c = plan(instance, "cfa", metric, steiner="none", return_home=False)
+    ``finder`` is used up by the greedy tree (its claims); its nearest lists stay valid.
+    """
+    from swarmsim.planners.cfa import cfa
+
+    n = instance.n_robots
+    starts: dict[str, Children] = {"greedy": greedy_children(finder, awake, n)}
+    try:
+        c = cfa(instance, metric, steiner="none", return_home=False, metric_cache=cache)
         starts["cfa"] = tree_from_schedule(c, n)
     except PlannerError as exc:
         log.info("best: cfa start skipped (%s)", exc)
     if len(sleepers) <= exact_start:
-        tree = optimal_awakening_tree(D, awake, sleepers)
-        if math.isfinite(tree.value):
+        value, tree = _local_tree(dist, awake, sleepers)
+        if math.isfinite(value):
             ch: Children = [[] for _ in range(n)]
-            for k, v in tree.children.items():
+            for k, v in tree.items():
                 ch[k] = list(v)
             starts["exact"] = ch
     return starts
 
 
 def _pick_start(
-    starts: dict[str, Children], awake: list[int], D: np.ndarray, speed: float
+    starts: dict[str, Children], awake: list[int], dist: _Distances, speed: float
 ) -> tuple[dict[str, float], str]:
     """Each start tree's makespan (time) and the fastest start (ties: by name).
 
@@ -620,7 +768,9 @@ def _pick_start(
     PlannerError
         No start tree wakes every robot.
     """
-    Dl: list[list[float]] = D.tolist()
+    for ch in starts.values():
+        dist.edges(ch)
+    Dl = dist.rows
     start_ms = {name: max(evaluate_tree(ch, awake, Dl)) / speed for name, ch in starts.items()}
     start = min(start_ms, key=lambda k: (start_ms[k], k))
     if not math.isfinite(start_ms[start]):
@@ -734,9 +884,16 @@ def _try_move(S: _Search, crit: list[int], exact_size: int) -> _Move | None:
         return "relocate", w, _score(w), partial(S.undo_relocate, u, old_place)
     if r < 0.85 or exact_size < 2:
         u = crit[int(rng.integers(len(crit)))]
-        cands = [x for x in S.near[u] if not S.is_root[x]]
+        cands = [x for x in S.near(u) if not S.is_root[x]]
         if not cands:
             return None
+        ii: list[int] = []
+        jj: list[int] = []
+        for x in cands:  # the legs each swap would make, in one batch
+            S.swap(u, x)
+            S.adjacent((u, x), ii, jj)
+            S.swap(u, x)
+        S.dist.prefetch(ii, jj)
         best_w = None
         sc = (math.inf, math.inf)
         for x in cands:

@@ -24,13 +24,17 @@ from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from swarmsim.instance import Instance
-from swarmsim.metrics import make_metric
+from swarmsim.metrics import Metric, make_metric
 
 __all__ = ["lower_bounds"]
 
 
 def lower_bounds(
-    instance: Instance, metric: str, robots: ArrayLike | None = None
+    instance: Instance,
+    metric: str,
+    robots: ArrayLike | None = None,
+    *,
+    oracle: Metric | None = None,
 ) -> dict[str, float]:
     """Lower bounds on the makespan of ``instance`` under ``metric``.
 
@@ -41,6 +45,10 @@ def lower_bounds(
     robots : array_like of shape (M, 2), optional
         All robots of the schedule (scenario robots first, then Steiner robots); the
         doubling bound uses their spacing. Default: the scenario robots.
+    oracle : Metric, optional
+        The planner's metric, over points whose first ``N`` are the instance's robots;
+        only the distances from the awake robots to the sleepers are asked of it (``k``
+        rows, never a matrix).  Default: a metric over the instance's robots.
 
     Returns
     -------
@@ -52,7 +60,7 @@ def lower_bounds(
     sleepers = instance.sleeping
     if not len(sleepers):
         return {"farthest": 0.0, "doubling": 0.0, "best": 0.0}
-    m = make_metric(instance.domain, instance.radius, instance.positions, metric)
+    m = oracle or make_metric(instance.domain, instance.radius, instance.positions, metric)
     aw = np.repeat(np.asarray(instance.awake), len(sleepers))
     sl = np.tile(sleepers, k)
     reach = m.pairs(aw, sl).reshape(k, len(sleepers)).min(axis=0) / v

@@ -34,7 +34,7 @@ from swarmsim.errors import PlannerError
 from swarmsim.geometry.domain import Domain
 from swarmsim.geometry.spanner import Spanner, build_spanner
 from swarmsim.instance import Instance
-from swarmsim.metrics import Metric, make_metric
+from swarmsim.metrics import Metric, MetricCache
 from swarmsim.planners.registry import register
 from swarmsim.planners.steiner import steiner_robots
 from swarmsim.schedule import Leg, Route, Schedule
@@ -109,14 +109,22 @@ def cfa(
     spanner: str = "vrw",
     steiner: str = "paper",
     return_home: bool = True,
+    metric_cache: MetricCache | None = None,
 ) -> Schedule:
-    """Constant-factor algorithm on a bounded-degree spanner (paper, Theorems 1 and 2)."""
+    """Constant-factor algorithm on a bounded-degree spanner (paper, Theorems 1 and 2).
+
+    ``metric_cache``: where the exact legs (links between components, legs from a wake
+    point) take their metric over robots and Steiner robots from, when they need one (the
+    registry passes one, so that the lower bounds reuse it).
+    """
     if not isinstance(return_home, bool):
         raise PlannerError(f"cfa option return_home must be true or false, got {return_home!r}")
     built = cfa_spanner(instance, steiner, spanner)
     n = instance.n_robots
     pts, edges = built.points, built.edges
-    legs = EdgeLegs(instance.domain, instance.radius, pts, instance.awake, metric, edges)
+    legs = EdgeLegs(
+        instance.domain, instance.radius, pts, instance.awake, metric, edges, metric_cache
+    )
     routes = cfa_routes(legs, instance.speed, instance.awake, n, return_home)
     stats = {
         "spanner": spanner,
@@ -240,6 +248,7 @@ class EdgeLegs:
         awake: tuple[int, ...],
         metric: str,
         edges: NDArray[np.int64],
+        metric_cache: MetricCache | None = None,
     ) -> None:
         self.domain = domain
         self.radius = float(radius)
@@ -247,7 +256,7 @@ class EdgeLegs:
         self.awake = tuple(awake)
         self.metric = metric
         self.stop = 2.0 * self.radius
-        self._metric: Metric | None = None
+        self._cache = metric_cache or MetricCache(domain, radius, metric)
         n = len(pts)
         d = pts[edges[:, 1]] - pts[edges[:, 0]]
         if metric == "geodesic":
@@ -264,9 +273,8 @@ class EdgeLegs:
             lst.sort()
 
     def _full_metric(self) -> Metric:
-        if self._metric is None:
-            self._metric = make_metric(self.domain, self.radius, self.pts, self.metric)
-        return self._metric
+        # Built on first use only: most plans never need an exact leg.
+        return self._cache.get(self.pts)
 
     def _link_components(self, edges: NDArray[np.int64]) -> None:
         n = len(self.pts)

@@ -68,7 +68,7 @@ from numpy.typing import NDArray
 
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
-from swarmsim.metrics import Metric, make_metric
+from swarmsim.metrics import Metric, MetricCache
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Leg, Route, Schedule
 
@@ -355,7 +355,10 @@ def _check_limit(name: str, value: object) -> int:
 
 @register("exact", options={"max_sleepers": MAX_SLEEPERS}, metrics=("geodesic",))
 def exact(
-    instance: Instance, metric: str = "geodesic", max_sleepers: int = MAX_SLEEPERS
+    instance: Instance,
+    metric: str = "geodesic",
+    max_sleepers: int = MAX_SLEEPERS,
+    metric_cache: MetricCache | None = None,
 ) -> Schedule:
     """Optimal schedule for small swarms by dynamic programming over subsets of sleepers.
 
@@ -369,6 +372,8 @@ def exact(
     max_sleepers : int
         Refuse more sleepers than this (default 14; at most 20).  Each extra sleeper
         roughly triples the running time.
+    metric_cache : MetricCache, optional
+        Where to take the metric from (the registry passes one; the lower bounds reuse it).
 
     Returns
     -------
@@ -405,7 +410,7 @@ def exact(
             f"time grows as 3^s): {how}, or use another planner"
         )
     pts = instance.positions
-    m = make_metric(instance.domain, instance.radius, pts, metric)
+    m = (metric_cache or MetricCache(instance.domain, instance.radius, metric)).get(pts)
     D = np.array(m.matrix(), dtype=np.float64)
     t0 = time.perf_counter()
     tree = optimal_awakening_tree(D, awake, sleepers)

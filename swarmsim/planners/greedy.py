@@ -9,7 +9,12 @@ again after each wake it performs (at the wake point).  It then claims the uncla
 nearest to the robot it stands at (its home, or the target it just woke: with point robots
 under the geodesic metric that is exactly where it stands; otherwise the wake point is up to
 ``2r`` away, or wherever it first saw the target) and walks there on an exact shortest leg
-from where it really is.  Running time O(N^2) for the choices after the N x N metric matrix.
+from where it really is.
+
+Under the geodesic metric the nearest unclaimed sleeper comes from Euclidean candidate
+balls with exact distances (:class:`~swarmsim.planners.nearest.NearestUnclaimed`): the
+same choices as an argmin over the N x N matrix, bit for bit, in O(N k) memory and about
+O(N k log N) time; under the visibility metric from the matrix's rows, O(N^2).
 """
 
 from __future__ import annotations
@@ -20,7 +25,8 @@ import numpy as np
 
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
-from swarmsim.metrics import make_metric
+from swarmsim.metrics import ContactMetric, MetricCache
+from swarmsim.planners.nearest import nearest_finder
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Leg, Route, Schedule
 
@@ -28,14 +34,21 @@ __all__ = ["greedy"]
 
 
 @register("greedy", options={})
-def greedy(instance: Instance, metric: str = "geodesic") -> Schedule:
-    """Greedy nearest-unclaimed-sleeper schedule (baseline heuristic, no guarantee)."""
+def greedy(
+    instance: Instance, metric: str = "geodesic", metric_cache: MetricCache | None = None
+) -> Schedule:
+    """Greedy nearest-unclaimed-sleeper schedule (baseline heuristic, no guarantee).
+
+    ``metric_cache``: where to take the metric from (:func:`swarmsim.planners.plan` passes
+    one, so that the lower bounds reuse it).
+    """
     pts = instance.positions
     n = instance.n_robots
-    m = make_metric(instance.domain, instance.radius, pts, metric)
-    D = np.array(m.matrix(), dtype=np.float64)
+    cache = metric_cache or MetricCache(instance.domain, instance.radius, metric)
+    m = cache.get(pts)
     claimed = np.zeros(n, dtype=bool)
     claimed[list(instance.awake)] = True
+    finder = nearest_finder(m, claimed)
     legs: dict[int, list[Leg]] = {}
     # (free at time, tie-break, robot, robot it stands at or beside, exact position)
     heap: list[tuple[float, int, int, int, tuple[float, float]]] = []
@@ -46,14 +59,18 @@ def greedy(instance: Instance, metric: str = "geodesic") -> Schedule:
     left = n - len(instance.awake)
     while heap and left:
         t, _, robot, anchor, pos = heapq.heappop(heap)
-        row = np.where(claimed, np.inf, D[anchor])
-        j = int(np.argmin(row))
-        if not np.isfinite(row[j]):
+        j, _, straight = finder.nearest(anchor)
+        if j < 0:
             continue
-        claimed[j] = True
+        finder.claim(j)
         left -= 1
         at_home = pos == (float(pts[anchor, 0]), float(pts[anchor, 1]))
-        path = m.leg(anchor, j) if at_home else m.leg_from(np.array(pos), j)
+        if not at_home:
+            path = m.leg_from(np.array(pos), j)
+        elif straight and isinstance(m, ContactMetric):
+            path = m.straight_leg(anchor, j)
+        else:
+            path = m.leg(anchor, j)
         legs.setdefault(robot, []).append(Leg(j, path))
         d = np.diff(path, axis=0)
         arrive = t + float(np.hypot(d[:, 0], d[:, 1]).sum()) / instance.speed

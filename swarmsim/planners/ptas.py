@@ -83,7 +83,7 @@ from swarmsim.geometry.domain import Domain
 from swarmsim.geometry.geodesic import GeodesicOracle
 from swarmsim.geometry.spanner import SPANNER_KINDS, build_spanner
 from swarmsim.instance import Instance
-from swarmsim.metrics import Metric, make_metric
+from swarmsim.metrics import Metric, MetricCache, make_metric
 from swarmsim.planners.cfa import EdgeLegs, cfa_routes
 from swarmsim.planners.exact import HARD_LIMIT, MAX_SLEEPERS, _dp, _tree
 from swarmsim.planners.registry import register
@@ -221,6 +221,7 @@ def ptas(
     spanner: str = "vrw",
     return_home: bool = True,
     pixel_start: str = "handoff",
+    metric_cache: MetricCache | None = None,
 ) -> Schedule:
     """The paper's PTAS: optimal tree on pixel representatives, then the CFA in each pixel.
 
@@ -242,6 +243,8 @@ def ptas(
         The CFA returns home after each wake (paper) or walks on.
     pixel_start : {"handoff", "after_tree"}
         Who starts each pixel's CFA (module docstring).
+    metric_cache : MetricCache, optional
+        Unused: the PTAS measures on point sets of its own (representatives, pixels).
 
     Returns
     -------

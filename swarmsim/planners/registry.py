@@ -3,6 +3,10 @@
 Each planner module registers a function ``fn(instance, metric, **options) -> Schedule``
 with its option defaults; :func:`plan` checks the method, metric and option names, runs
 the planner, and records the planning time and the lower bounds in ``schedule.info``.
+
+Every planner also takes ``metric_cache``, a :class:`~swarmsim.metrics.MetricCache` from
+which it takes its metric; the lower bounds are computed on the metric the planner built
+over its robots (scenario robots first), so its geodesic work serves them too.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from typing import Any
 
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
-from swarmsim.metrics import METRICS
+from swarmsim.metrics import METRICS, MetricCache
 from swarmsim.schedule import Schedule
 
 __all__ = ["PLANNERS", "PlannerSpec", "plan", "planner_names", "register"]
@@ -119,14 +123,17 @@ def plan(
         valid = ", ".join(sorted(spec.options)) or "none"
         raise PlannerError(f"planner {method!r} has no option {unknown[0]!r} (valid: {valid})")
     opts = {**spec.options, **options}
+    cache = MetricCache(instance.domain, instance.radius, metric)
     t0 = time.perf_counter()
-    sched = spec.fn(instance, metric=metric, **opts)
+    sched = spec.fn(instance, metric=metric, metric_cache=cache, **opts)
     elapsed = time.perf_counter() - t0
     from swarmsim.planners.bounds import lower_bounds
 
     sched.info.setdefault("options", {k: v for k, v in opts.items() if _plain(v)})
     sched.info["planning_time"] = elapsed
-    sched.info["lower_bounds"] = lower_bounds(instance, metric, sched.robots)
+    # The planner's own metric when it built one (over its robots, scenario robots first).
+    oracle = cache.find(sched.robots) or cache.get(instance.positions)
+    sched.info["lower_bounds"] = lower_bounds(instance, metric, sched.robots, oracle=oracle)
     log.info("%s/%s: makespan %.4f in %.3f s", method, metric, sched.makespan, elapsed)
     return sched
 
