@@ -197,25 +197,33 @@ class Schedule:
         )
 
     # -- JSON --------------------------------------------------------------------------
-    def to_dict(self) -> dict[str, Any]:
-        """The Schedule JSON as a dict of plain Python values (nobody: ``null``)."""
+    def to_dict(self, *, arrays: bool = False) -> dict[str, Any]:
+        """The Schedule JSON as a dict of plain Python values (nobody: ``null``).
+
+        With ``arrays=True`` the robots, flags, wake times and paths stay numpy arrays (for
+        :func:`swarmsim.io.write_json`, which writes them in bulk; the same JSON text).
+        """
+
+        def plain(a: NDArray[Any]) -> Any:
+            return a if arrays else a.tolist()
+
         return {
             "format": FORMAT,
             "planner": self.planner,
             "metric": self.metric,
-            "robots": self.robots.tolist(),
-            "steiner": self.steiner.tolist(),
+            "robots": plain(self.robots),
+            "steiner": plain(self.steiner),
             "awake": list(self.awake),
             "radius": self.radius,
             "speed": self.speed,
-            "wake_time": self.wake_time.tolist(),
+            "wake_time": plain(self.wake_time),
             "woken_by": [None if b == NOBODY else b for b in self.woken_by.tolist()],
             "makespan": self.makespan,
             "makespan_all": self.makespan_all,
             "routes": [
                 {
                     "robot": r.robot,
-                    "legs": [{"target": g.target, "path": g.path.tolist()} for g in r.legs],
+                    "legs": [{"target": g.target, "path": plain(g.path)} for g in r.legs],
                 }
                 for r in self.routes
             ],
@@ -261,6 +269,78 @@ class Schedule:
             raise ScheduleError(f"malformed schedule JSON: {exc!r}") from None
 
 
+@dataclass(frozen=True, eq=False)
+class _Legs:
+    """Every leg of some routes as flat arrays: routes in order, legs in order.
+
+    Attributes
+    ----------
+    route, robot, index : ndarray of shape (L,), int64
+        The leg's route (position in the sequence), its robot, its place in the route.
+    target : ndarray of shape (L,), int64
+        The target (0 where there is none; see ``wakes``).
+    wakes : ndarray of shape (L,), bool
+        The leg has a target.
+    start, size : ndarray of shape (L,), int64
+        Where the leg's points start in ``points``, and how many there are.
+    points : ndarray of shape (P, 2), float64
+        All paths, concatenated.
+    length : ndarray of shape (L,), float64
+        Each leg's length, bit for bit :attr:`Leg.length`.
+    """
+
+    route: NDArray[np.int64]
+    robot: NDArray[np.int64]
+    index: NDArray[np.int64]
+    target: NDArray[np.int64]
+    wakes: NDArray[np.bool_]
+    start: NDArray[np.int64]
+    size: NDArray[np.int64]
+    points: NDArray[np.float64]
+    length: NDArray[np.float64]
+
+    @classmethod
+    def of(cls, routes: tuple[Route, ...] | list[Route]) -> _Legs:
+        """Gather the legs (O(L) to collect them, then numpy over all points at once)."""
+        legs = [g for r in routes for g in r.legs]
+        per_route = np.array([len(r.legs) for r in routes], dtype=np.int64)
+        route = np.repeat(np.arange(len(routes), dtype=np.int64), per_route)
+        robot = np.repeat(np.array([r.robot for r in routes], dtype=np.int64), per_route)
+        first = np.cumsum(per_route) - per_route
+        index = np.arange(len(legs), dtype=np.int64) - np.repeat(first, per_route)
+        targets = [g.target for g in legs]
+        wakes = np.array([t is not None for t in targets], dtype=bool)
+        target = np.array([0 if t is None else t for t in targets], dtype=np.int64)
+        size = np.array([len(g.path) for g in legs], dtype=np.int64)
+        start = np.cumsum(size) - size
+        points = np.concatenate([g.path for g in legs]) if legs else np.zeros((0, 2))
+        return cls(
+            route, robot, index, target, wakes, start, size, points, _lengths(points, start, size)
+        )
+
+    @property
+    def end(self) -> NDArray[np.float64]:
+        """(L, 2) the last point of each leg (legs with points only)."""
+        return self.points[self.start + self.size - 1]
+
+
+def _lengths(
+    points: NDArray[np.float64], start: NDArray[np.int64], size: NDArray[np.int64]
+) -> NDArray[np.float64]:
+    """Each polyline's length, summed as ``np.hypot(...).sum()`` sums it (legs with the same
+    number of segments are summed together, row by row, so the rounding is the same)."""
+    out = np.zeros(len(size))
+    if len(points) < 2:
+        return out
+    d = np.diff(points, axis=0)
+    hyp = np.hypot(d[:, 0], d[:, 1])
+    segs = size - 1
+    for m in np.unique(segs[segs > 0]).tolist():
+        k = np.flatnonzero(segs == m)
+        out[k] = hyp[start[k][:, None] + np.arange(m)[None, :]].sum(axis=1)
+    return out
+
+
 def timeline(
     n: int,
     awake: tuple[int, ...] | list[int],
@@ -277,32 +357,50 @@ def timeline(
     wake_time : ndarray of shape (n,), float64 (``inf`` for robots never woken)
     woken_by : ndarray of shape (n,), int64 (:data:`NOBODY` for the initially awake and
         the never woken)
+
+    Notes
+    -----
+    The leg lengths come in one numpy pass over all paths; then an event-driven Dijkstra
+    over wake events, O(L + n log n) for L legs.
     """
-    wake = np.full(n, math.inf)
-    by = np.full(n, NOBODY, dtype=np.int64)
-    by_robot: dict[int, list[Route]] = {}
-    for r in routes:
-        by_robot.setdefault(r.robot, []).append(r)
+    return _timeline(n, awake, speed, _Legs.of(routes))
+
+
+def _timeline(
+    n: int, awake: tuple[int, ...] | list[int], speed: float, legs: _Legs
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """:func:`timeline` on gathered legs."""
+    step = (legs.length / speed).tolist()
+    target = np.where(legs.wakes & (legs.target >= 0) & (legs.target < n), legs.target, -1)
+    targets = target.tolist()
+    # Each robot's legs, route after route, as ranges of leg indices.
+    spans: dict[int, list[tuple[int, int]]] = {}
+    if step:
+        first = np.flatnonzero(np.r_[True, legs.route[1:] != legs.route[:-1]]).tolist()
+        for b, e in zip(first, [*first[1:], len(step)], strict=True):
+            spans.setdefault(int(legs.robot[b]), []).append((b, e))
+    wake = [math.inf] * n
+    by = [NOBODY] * n
     heap: list[tuple[float, int, int]] = []
     for a in awake:
         wake[a] = 0.0
         heapq.heappush(heap, (0.0, -1, a))
-    done = np.zeros(n, dtype=bool)
+    done = [False] * n
     while heap:
         t, _, robot = heapq.heappop(heap)
         if done[robot] or t > wake[robot]:
             continue
         done[robot] = True
         clock = t
-        for route in by_robot.get(robot, ()):
-            for leg in route.legs:
-                clock += leg.length / speed
-                j = leg.target
-                if j is not None and 0 <= j < n and clock < wake[j]:
+        for b, e in spans.get(robot, ()):
+            for k in range(b, e):
+                clock += step[k]
+                j = targets[k]
+                if j >= 0 and clock < wake[j]:
                     wake[j] = clock
                     by[j] = robot
                     heapq.heappush(heap, (clock, robot, j))
-    return wake, by
+    return np.array(wake, dtype=np.float64), np.array(by, dtype=np.int64)
 
 
 def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDArray[np.float64]:
@@ -337,9 +435,10 @@ def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDA
     _check_header(schedule, instance)
     F_tol, P_tol = _tolerant_spaces(instance, tol)
     _check_steiner(schedule.robots, instance.n_robots, F_tol)
-    segs, owners = _check_routes(schedule, instance, tol, P_tol)
-    _check_segments_free(segs, owners, F_tol)
-    return _check_times(schedule, instance.n_robots, rtol)
+    legs = _Legs.of(schedule.routes)
+    _check_routes(schedule, instance, legs, tol, P_tol)
+    _check_segments_free(legs, F_tol)
+    return _check_times(schedule, instance.n_robots, legs, rtol)
 
 
 def _check_header(schedule: Schedule, instance: Instance) -> None:
@@ -384,92 +483,128 @@ def _check_steiner(R: NDArray[np.float64], n: int, F_tol: Any) -> None:
 
 
 def _check_routes(
-    schedule: Schedule, instance: Instance, tol: float, P_tol: Any
-) -> tuple[list[NDArray[np.float64]], list[tuple[int, int]]]:
+    schedule: Schedule, instance: Instance, legs: _Legs, tol: float, P_tol: Any
+) -> None:
     """One route per known robot, connected legs, wake legs ending in contact or sight.
 
-    Returns the routes' segments (arrays of shape (K, 2, 2)) and the (robot, leg) of each
-    segment, for the free-space test.
+    Every leg is checked at once; the error names the first violation in the order of the
+    routes and their legs (a route's own faults before its legs').
     """
     R = schedule.robots
     m = len(R)
-    seen: set[int] = set()
-    segs: list[NDArray[np.float64]] = []
-    owners: list[tuple[int, int]] = []
-    for route in schedule.routes:
-        if not 0 <= route.robot < m:
-            raise ScheduleError(f"route of unknown robot {route.robot}")
-        if route.robot in seen:
-            raise ScheduleError(f"robot {route.robot} has two routes")
-        seen.add(route.robot)
-        here = R[route.robot]
-        for k, leg in enumerate(route.legs):
-            p = leg.path
-            if len(p) == 0 or not np.all(np.isfinite(p)):
-                raise ScheduleError(f"robot {route.robot} leg {k}: empty or non-finite path")
-            if np.hypot(*(p[0] - here)) > tol:
-                raise ScheduleError(
-                    f"robot {route.robot} leg {k} starts at {p[0].tolist()}, not where the "
-                    f"previous leg ended ({here.tolist()})"
-                )
-            if len(p) > 1:
-                segs.append(np.stack([p[:-1], p[1:]], axis=1))
-                owners.extend([(route.robot, k)] * (len(p) - 1))
-            here = p[-1]
-            if leg.target is not None:
-                _check_wake_end(schedule, instance, route.robot, k, here, leg.target, tol, P_tol)
-    return segs, owners
+    robots = np.array([r.robot for r in schedule.routes], dtype=np.int64)
+    unknown = (robots < 0) | (robots >= m)
+    _, first_seen = np.unique(robots, return_index=True)
+    repeat = np.ones(len(robots), dtype=bool)
+    repeat[first_seen] = False
+    route_bad = np.flatnonzero(unknown | repeat)
+    leg_bad, message = _first_bad_leg(schedule, instance, legs, tol, P_tol)
+    if len(route_bad) and (leg_bad is None or route_bad[0] <= legs.route[leg_bad]):
+        r = int(robots[route_bad[0]])
+        if unknown[route_bad[0]]:
+            raise ScheduleError(f"route of unknown robot {r}")
+        raise ScheduleError(f"robot {r} has two routes")
+    if message is not None:
+        raise ScheduleError(message)
 
 
-def _check_wake_end(
-    schedule: Schedule,
-    instance: Instance,
-    robot: int,
-    k: int,
-    here: NDArray[np.float64],
-    j: int,
-    tol: float,
-    P_tol: Any,
-) -> None:
-    """Leg ``k`` of ``robot``, ending at ``here``, wakes ``j``: a known robot, in reach."""
+def _first_bad_leg(
+    schedule: Schedule, instance: Instance, legs: _Legs, tol: float, P_tol: Any
+) -> tuple[int | None, str | None]:
+    """The first leg that is empty, non-finite, not joined to the previous one, or that
+    wakes an unknown target or one out of reach or sight; and what is wrong with it."""
+    n_legs = len(legs.size)
+    if not n_legs:
+        return None, None
     R = schedule.robots
-    if not 0 <= j < len(R):
-        raise ScheduleError(f"robot {robot} leg {k}: unknown target {j}")
+    m = len(R)
+    pts = legs.points
+    empty = legs.size == 0
+    bad_pt = np.r_[0, np.cumsum(~np.isfinite(pts).all(axis=1))]
+    nonfinite = bad_pt[legs.start + legs.size] > bad_pt[legs.start]
+    broken = empty | nonfinite
+    safe = np.flatnonzero(~broken)
+    # Where each leg should start: its robot's position, or the end of the previous leg.
+    here = np.zeros((n_legs, 2))
+    known = (legs.robot >= 0) & (legs.robot < m)
+    here[known] = R[legs.robot[known]]
+    later = np.flatnonzero(legs.index > 0)
+    ends = np.zeros((n_legs, 2))
+    ends[safe] = legs.end[safe]
+    here[later] = ends[later - 1]
+    first = np.zeros((n_legs, 2))
+    first[safe] = pts[legs.start[safe]]
+    gap = np.hypot(*(first - here).T)
+    # A leg after a broken one is not reached: the broken one is reported first.
+    apart = ~broken & (gap > tol)
+    wake = ~broken & legs.wakes
+    tgt = legs.target
+    stray = wake & ((tgt < 0) | (tgt >= m))
+    far = np.zeros(n_legs, dtype=bool)
+    w = np.flatnonzero(wake & ~stray)
+    if len(w):
+        if schedule.metric == "geodesic":
+            reach = np.hypot(*(ends[w] - R[tgt[w]]).T)
+            far[w] = reach > 2 * instance.radius + tol
+        else:
+            a, b = ends[w], R[tgt[w]]
+            close = np.all(np.abs(a - b) <= 1e-8 + 1e-5 * np.abs(b), axis=1)
+            sees = np.ones(len(w), dtype=bool)
+            look = np.flatnonzero(~close)
+            if len(look):
+                sight = shapely.linestrings(np.stack([a[look], b[look]], axis=1))
+                sees[look] = shapely.covers(P_tol, sight)
+            far[w] = ~sees
+    bad = np.flatnonzero(broken | apart | stray | far)
+    if not len(bad):
+        return None, None
+    i = int(bad[0])
+    robot, k = int(legs.robot[i]), int(legs.index[i])
+    if broken[i]:
+        return i, f"robot {robot} leg {k}: empty or non-finite path"
+    if apart[i]:
+        return i, (
+            f"robot {robot} leg {k} starts at {first[i].tolist()}, not where the "
+            f"previous leg ended ({here[i].tolist()})"
+        )
+    j = int(tgt[i])
+    if stray[i]:
+        return i, f"robot {robot} leg {k}: unknown target {j}"
     if schedule.metric == "geodesic":
-        gap = float(np.hypot(*(here - R[j])))
-        if gap > 2 * instance.radius + tol:
-            raise ScheduleError(
-                f"robot {robot} leg {k} ends {gap:.6g} from its target {j}, "
-                f"more than the contact distance {2 * instance.radius:g}"
-            )
-    else:
-        sight = shapely.linestrings([here, R[j]])
-        if not (np.allclose(here, R[j]) or P_tol.covers(sight)):
-            raise ScheduleError(
-                f"robot {robot} leg {k} ends at {here.tolist()}, which does not see its target {j}"
-            )
+        reach_i = float(np.hypot(*(ends[i] - R[j])))
+        return i, (
+            f"robot {robot} leg {k} ends {reach_i:.6g} from its target {j}, "
+            f"more than the contact distance {2 * instance.radius:g}"
+        )
+    return i, f"robot {robot} leg {k} ends at {ends[i].tolist()}, which does not see its target {j}"
 
 
-def _check_segments_free(
-    segs: list[NDArray[np.float64]], owners: list[tuple[int, int]], F_tol: Any
-) -> None:
+def _check_segments_free(legs: _Legs, F_tol: Any) -> None:
     """Every route segment inside the (widened) free space, tested in one vectorised call."""
-    if not segs:
+    if len(legs.points) < 2:
         return
-    all_segs = np.concatenate(segs)
+    # Segment s joins points s and s + 1 when both belong to one leg.
+    inner = np.ones(len(legs.points), dtype=bool)
+    inner[legs.start + legs.size - 1] = False
+    seg = np.flatnonzero(inner[:-1])
+    if not len(seg):
+        return
+    all_segs = np.stack([legs.points[seg], legs.points[seg + 1]], axis=1)
     inside = shapely.covers(F_tol, shapely.linestrings(all_segs))
     if not inside.all():
-        i = int(np.flatnonzero(~inside)[0])
-        robot, k = owners[i]
+        s = int(seg[np.flatnonzero(~inside)[0]])
+        leg = int(np.searchsorted(legs.start, s, side="right") - 1)
+        robot, k = int(legs.robot[leg]), int(legs.index[leg])
         raise ScheduleError(
-            f"robot {robot} leg {k} leaves the free space on segment {all_segs[i].tolist()}"
+            f"robot {robot} leg {k} leaves the free space on segment "
+            f"{all_segs[np.flatnonzero(~inside)[0]].tolist()}"
         )
 
 
-def _check_times(schedule: Schedule, n: int, rtol: float) -> NDArray[np.float64]:
+def _check_times(schedule: Schedule, n: int, legs: _Legs, rtol: float) -> NDArray[np.float64]:
     """Everyone woken; claimed wake times, woken_by and makespans as recomputed."""
     m = schedule.n_robots
-    wake, by = timeline(m, schedule.awake, schedule.speed, schedule.routes)
+    wake, by = _timeline(m, schedule.awake, schedule.speed, legs)
     never = np.flatnonzero(~np.isfinite(wake))
     if len(never):
         raise ScheduleError(f"robot {int(never[0])} is never woken ({len(never)} in all)")
@@ -485,9 +620,10 @@ def _check_times(schedule: Schedule, n: int, rtol: float) -> NDArray[np.float64]
         raise ScheduleError(
             f"robot {i}: claimed wake time {claimed[i]:.9g}, recomputed {wake[i]:.9g}"
         )
-    for i, (b, b2) in enumerate(zip(schedule.woken_by, by, strict=True)):
-        if b != b2 and not (b is not None and _tie(schedule, i, b, wake)):
-            raise ScheduleError(f"robot {i}: claimed woken_by {b}, recomputed {b2}")
+    for i in np.flatnonzero(schedule.woken_by != by).tolist():
+        b = int(schedule.woken_by[i])
+        if not _tie(schedule, i, b, wake):
+            raise ScheduleError(f"robot {i}: claimed woken_by {b}, recomputed {int(by[i])}")
     ms = float(wake[:n].max())
     ms_all = float(wake.max())
     for name, claim, real in (

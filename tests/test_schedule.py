@@ -159,3 +159,110 @@ def test_verify_refuses_other_instance() -> None:
 def test_from_dict_refuses_other_format() -> None:
     with pytest.raises(swarmsim.ScheduleError, match="format"):
         Schedule.from_dict({"format": "nope"})
+
+
+# -- the vectorised timeline and checks against a leg-by-leg reading --------------------------
+
+
+def _timeline_leg_by_leg(n: int, awake, speed: float, routes) -> tuple[np.ndarray, np.ndarray]:
+    """The timeline read one leg at a time with each leg's own length (the reference)."""
+    import heapq
+
+    wake = np.full(n, math.inf)
+    by = np.full(n, -1, dtype=np.int64)
+    heap = []
+    for a in awake:
+        wake[a] = 0.0
+        heapq.heappush(heap, (0.0, -1, a))
+    done = np.zeros(n, dtype=bool)
+    while heap:
+        t, _, robot = heapq.heappop(heap)
+        if done[robot] or t > wake[robot]:
+            continue
+        done[robot] = True
+        clock = t
+        for route in routes:
+            if route.robot != robot:
+                continue
+            for leg in route.legs:
+                clock += leg.length / speed
+                j = leg.target
+                if j is not None and 0 <= j < n and clock < wake[j]:
+                    wake[j], by[j] = clock, robot
+                    heapq.heappush(heap, (clock, robot, j))
+    return wake, by
+
+
+@pytest.mark.parametrize(
+    ("method", "metric", "radius"),
+    [("cfa", "geodesic", 0.0), ("greedy", "geodesic", 0.2), ("cfa", "visibility", 0.0)],
+)
+def test_timeline_is_the_leg_by_leg_reading_bit_for_bit(method, metric, radius) -> None:
+    from test_planners import random_instance
+
+    from swarmsim.schedule import _Legs
+
+    inst = random_instance(11, n=40, radius=radius)
+    s = swarmsim.plan(inst, method, metric)
+    legs = _Legs.of(s.routes)
+    assert legs.length.tolist() == [g.length for r in s.routes for g in r.legs]
+    got = timeline(s.n_robots, s.awake, s.speed, s.routes)
+    want = _timeline_leg_by_leg(s.n_robots, s.awake, s.speed, s.routes)
+    assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+
+
+def _from(s: Schedule, routes: list[Route]) -> Schedule:
+    """``s`` with other routes and its claimed times kept (for the route checks)."""
+    data = s.to_dict()
+    data["routes"] = [
+        {"robot": r.robot, "legs": [{"target": g.target, "path": g.path.tolist()} for g in r.legs]}
+        for r in routes
+    ]
+    return Schedule.from_dict(data)
+
+
+def test_verify_names_the_first_fault_in_route_order() -> None:
+    inst = _line_instance()
+    s = _hand_schedule(inst)
+    good0, good1 = s.routes
+    gap = Route(1, (Leg(2, [(4.5, 5), (9, 5)]),))
+    stray = Route(0, (Leg(7, [(1, 5), (4, 5)]),))
+    nan = Route(0, (Leg(1, [(1, 5), (math.nan, 5)]),))
+    cases = [
+        ([good0, gap], "robot 1 leg 0 starts at"),
+        ([stray, gap], "robot 0 leg 0: unknown target 7"),
+        ([nan, gap], "robot 0 leg 0: empty or non-finite path"),
+        ([good0, good1, Route(9, ())], "route of unknown robot 9"),
+        ([good0, Route(0, ()), gap], "robot 0 has two routes"),  # before the later gap
+        ([good0, gap, Route(0, ())], "robot 1 leg 0 starts at"),  # the gap comes first
+    ]
+    for routes, message in cases:
+        with pytest.raises(swarmsim.ScheduleError, match=message):
+            verify(_from(s, routes), inst)
+
+
+def test_verify_refuses_a_sight_wake_out_of_sight() -> None:
+    dom = swarmsim.Domain(SQUARE, [[(3, 3), (6, 3), (6, 6), (3, 6)]])
+    inst = swarmsim.Instance(dom, [(1, 4.5), (9, 4.5), (9, 9)])
+    # Robot 0 stops at (1, 2) and claims to see robot 1 behind the hole.
+    routes = [Route(0, (Leg(1, [(1, 4.5), (1, 2)]), Leg(2, [(1, 2), (1, 9)])))]
+    s = Schedule.from_routes(
+        planner="hand",
+        metric="visibility",
+        robots=inst.positions,
+        steiner=np.zeros(3, bool),
+        awake=(0,),
+        radius=0.0,
+        speed=1.0,
+        routes=routes,
+    )
+    with pytest.raises(swarmsim.ScheduleError, match=r"robot 0 leg 0 ends at .* does not see"):
+        verify(s, inst)
+
+
+def test_json_dict_with_arrays_is_the_same_json() -> None:
+    from swarmsim.fast_json import encode
+
+    s = _hand_schedule(_line_instance())
+    assert encode(s.to_dict(arrays=True)) == encode(s.to_dict())
+    assert json.loads(encode(s.to_dict(arrays=True))) == s.to_dict()
