@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 import os
 import stat
@@ -15,7 +14,7 @@ from typing import Any
 
 from swarmsim.errors import OutputError
 
-__all__ = ["OutputError", "atomic_output", "jsonable", "write_json", "write_text"]
+__all__ = ["OutputError", "atomic_output", "jsonable", "write_bytes", "write_json", "write_text"]
 
 
 def jsonable(value: Any) -> Any:
@@ -37,16 +36,32 @@ def write_text(path: str | os.PathLike[str], text: str) -> None:
     OutputError
         The parent folder does not exist or is not writable.
     """
+    write_bytes(path, text.encode("utf-8"))
+
+
+def write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` (``"-"``: stdout) atomically.
+
+    Raises
+    ------
+    OutputError
+        The parent folder does not exist or is not writable.
+    """
     if str(path) == "-":
-        sys.stdout.write(text)
-        sys.stdout.flush()
+        buffer = getattr(sys.stdout, "buffer", None)
+        if buffer is None:  # a text-only stream (e.g. io.StringIO)
+            sys.stdout.write(data.decode("utf-8"))
+        else:
+            sys.stdout.flush()
+            buffer.write(data)
+            buffer.flush()
         return
     p = Path(path)
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise OutputError(f"{p}: folder {parent} does not exist")
     with atomic_output(p) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+        tmp.write_bytes(data)
 
 
 @contextlib.contextmanager
@@ -115,5 +130,11 @@ def _umask() -> int:
 
 
 def write_json(path: str | os.PathLike[str], data: Any) -> None:
-    """Write ``data`` as JSON (non-finite floats as ``null``) atomically; ``"-"``: stdout."""
-    write_text(path, json.dumps(jsonable(data), indent=1, allow_nan=False) + "\n")
+    """Write ``data`` as JSON (non-finite floats as ``null``) atomically; ``"-"``: stdout.
+
+    The text is ``json.dumps(data, indent=1)``'s, byte for byte, from the fast encoder
+    (:func:`swarmsim.fast_json.encode`); numpy arrays in ``data`` are written as lists.
+    """
+    from swarmsim.fast_json import encode
+
+    write_bytes(path, encode(data))
