@@ -46,20 +46,56 @@ def _distances_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="scenario file (TOML)")
     p.add_argument("--metric", choices=METRICS, default="geodesic")
     p.add_argument("--json", metavar="PATH", help="write the Distances JSON here ('-': stdout)")
+    p.add_argument(
+        "--out",
+        metavar="PATH",
+        help="write the distances here in --format (json, or npy streamed by row blocks)",
+    )
+    p.add_argument("--format", choices=("json", "npy"), default="json", help="format of --out")
+    way = p.add_mutually_exclusive_group()
+    way.add_argument("--from", dest="row", type=int, metavar="I", help="only row I: from robot I")
+    way.add_argument("--to", dest="col", type=int, metavar="J", help="only column J: to robot J")
 
 
 @command("distances", "exact distance matrix of a scenario's robots", _distances_args)
 def _distances(args: argparse.Namespace) -> int:
+    from swarmsim.metrics import distance_column, distance_row, write_distance_matrix
     from swarmsim.scenario import load_scenario
 
+    if args.json and args.out:
+        raise CliError("give --json PATH or --out PATH, not both")
+    out, fmt = (args.json, "json") if args.json else (args.out, args.format)
+    if out == "-" and fmt == "npy":
+        raise CliError("--format npy needs a file, not standard output")
     sc = load_scenario(args.scenario)
-    D = distance_matrix(sc.instance, metric=args.metric)
-    if args.json:
-        write_json(args.json, {"metric": args.metric, "distances": D.tolist()})
+    inst = sc.instance
+    if args.row is not None or args.col is not None:
+        one = args.row if args.row is not None else args.col
+        if not 0 <= one < inst.n_robots:
+            raise CliError(
+                f"--{'from' if args.row is not None else 'to'} {one}: not a robot "
+                f"index (0 .. {inst.n_robots - 1})"
+            )
+        line = (
+            distance_row(inst, one, args.metric)
+            if args.row is not None
+            else distance_column(inst, one, args.metric)
+        )
+        if out and fmt == "npy":
+            _write_npy(out, line)
+        else:
+            write_json(out or "-", line)
+        return 0
+    if out and fmt == "npy":
+        write_distance_matrix(inst, out, args.metric)
+        return 0
+    D = distance_matrix(inst, metric=args.metric)
+    if out:
+        write_json(out, {"metric": args.metric, "distances": D})
         return 0
     n = len(D)
     finite = D[np.isfinite(D) & ~np.eye(n, dtype=bool)]
-    aw = list(sc.instance.awake)
+    aw = list(inst.awake)
     far = D[aw].min(axis=0).max() if n else 0.0
     print(f"{sc.name}: {n} robots, metric {args.metric}")
     if len(finite):
@@ -70,6 +106,13 @@ def _distances(args: argparse.Namespace) -> int:
     print(f"  farthest sleeper from the awake set: {far:.4f}")
     print(f"  unreachable pairs: {int((~np.isfinite(D)).sum())}")
     return 0
+
+
+def _write_npy(path: str, values: np.ndarray) -> None:
+    from swarmsim.io import atomic_output
+
+    with atomic_output(Path(path)) as tmp, open(tmp, "wb") as fh:
+        np.save(fh, values)
 
 
 def _parse_value(text: str) -> Any:
@@ -145,7 +188,7 @@ def _plan(args: argparse.Namespace) -> int:
         )
         log.info("wrote %s", args.png)
     if args.json:
-        write_json(args.json, sched.to_dict())
+        write_json(args.json, sched.to_dict(arrays=True))
         if args.json == "-":
             return 0
     lb = sched.info["lower_bounds"]["best"]

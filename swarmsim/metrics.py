@@ -353,7 +353,11 @@ _BLOCK_PAIRS = 1 << 20
 
 
 def write_distance_matrix(
-    instance: Instance, path: str | os.PathLike[str], metric: str = "geodesic"
+    instance: Instance,
+    path: str | os.PathLike[str],
+    metric: str = "geodesic",
+    *,
+    block_rows: int | None = None,
 ) -> None:
     """Write :func:`distance_matrix` to a ``.npy`` file by row blocks, in bounded memory.
 
@@ -361,6 +365,15 @@ def write_distance_matrix(
     block by block, so memory stays O(B N) for blocks of B rows, plus the oracle's O(N R)
     rows; the values are the matrix's bit for bit (read back with ``numpy.load``, which can
     map it too: ``mmap_mode="r"``).  The file appears complete or not at all.
+
+    Parameters
+    ----------
+    instance : Instance
+    path : str or path-like
+        The ``.npy`` file.
+    metric : {"geodesic", "visibility"}
+    block_rows : int, optional
+        Rows per block (default: about a million pairs per block).
 
     Raises
     ------
@@ -371,7 +384,7 @@ def write_distance_matrix(
         raise OutputError("a .npy distance matrix needs a file, not standard output")
     n = instance.n_robots
     m = make_metric(instance.domain, instance.radius, instance.positions, metric)
-    block = max(1, _BLOCK_PAIRS // max(n, 1))
+    block = block_rows or max(1, _BLOCK_PAIRS // max(n, 1))
     # The geodesic matrix of point robots is symmetric: the columns before a block are the
     # rows already written.
     symmetric = isinstance(m, ContactMetric) and m.stop == 0

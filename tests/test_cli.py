@@ -26,6 +26,73 @@ def test_distances_json_matches_api(tmp_path: Path) -> None:
     np.testing.assert_array_equal(got, D)
 
 
+def test_distances_json_is_the_standard_librarys_text(tmp_path: Path) -> None:
+    out = tmp_path / "d.json"
+    assert main(["distances", str(OFFICE), "--json", str(out)]) == 0
+    D = swarmsim.distance_matrix(swarmsim.load_scenario(OFFICE).instance)
+    rows = [[v if np.isfinite(v) else None for v in row] for row in D.tolist()]
+    want = json.dumps({"metric": "geodesic", "distances": rows}, indent=1) + "\n"
+    assert out.read_text() == want
+
+
+@pytest.mark.parametrize("metric", ["geodesic", "visibility"])
+def test_distances_npy_is_the_matrix(tmp_path: Path, metric: str) -> None:
+    inst = swarmsim.load_scenario(OFFICE).instance
+    out = tmp_path / "d.npy"
+    assert (
+        main(["distances", str(OFFICE), "--metric", metric, "--out", str(out), "--format", "npy"])
+        == 0
+    )
+    D = swarmsim.distance_matrix(inst, metric)
+    assert np.array_equal(np.load(out), D)
+
+
+@pytest.mark.parametrize("metric", ["geodesic", "visibility"])
+def test_distances_from_and_to_are_a_row_and_a_column(tmp_path: Path, metric: str) -> None:
+    inst = swarmsim.load_scenario(OFFICE).instance
+    D = swarmsim.distance_matrix(inst, metric)
+    i = inst.n_robots - 1
+    for flag, want in (("--from", D[i]), ("--to", D[:, i])):
+        out = tmp_path / f"{flag[2:]}.json"
+        argv = ["distances", str(OFFICE), "--metric", metric, flag, str(i), "--json", str(out)]
+        assert main(argv) == 0
+        got = np.array([np.inf if v is None else v for v in json.loads(out.read_text())])
+        assert np.array_equal(got, want)
+
+
+def test_distances_beyond_the_memory_budget_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("SWARMSIM_MEMORY", "1K")
+    out = tmp_path / "d.json"
+    assert main(["distances", str(OFFICE), "--json", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "memory budget" in err and "--format npy" in err and err.count("\n") == 1
+    assert not out.exists()
+    # A row or the streamed file need no dense matrix.
+    assert main(["distances", str(OFFICE), "--from", "0", "--json", str(out)]) == 0
+    assert (
+        main(["distances", str(OFFICE), "--out", str(tmp_path / "d.npy"), "--format", "npy"]) == 0
+    )
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--from", "99"], "--from 99: not a robot index"),
+        (["--to", "-1"], "--to -1: not a robot index"),
+        (["--out", "-", "--format", "npy"], "needs a file"),
+        (["--json", "a.json", "--out", "b.json"], "not both"),
+    ],
+)
+def test_distances_argument_errors(
+    argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["distances", str(OFFICE), *argv]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and err.count("\n") == 1
+
+
 def test_unreachable_robot_is_one_line_error(tmp_path: Path) -> None:
     # Two rooms joined by a neck 0.4 wide: discs of radius 0.25 cannot pass, so the
     # scenario is refused (unreachable robot) with a one-line error.
