@@ -34,8 +34,9 @@ __all__ = ["FORMAT", "NOBODY", "Leg", "Route", "Schedule", "timeline", "verify"]
 FORMAT = "swarmsim.schedule/1"
 #: The waker of a robot woken by nobody (initially awake, or never woken).
 NOBODY = -1
-# Allowed cut into the true free space's round corners, as a fraction of the radius.
-_CHORD = 0.01
+# Allowed cut into the true free space, as a fraction of the radius: only rounding, since the
+# kernel's free space is eroded by r (1 - 1e-9) with polygonal corners around the round ones.
+_SLACK = 1e-9
 
 
 def _ro(a: ArrayLike, dtype: Any = np.float64) -> NDArray[Any]:
@@ -433,11 +434,11 @@ def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDA
     """
     tol = rtol * instance.domain.diagonal
     _check_header(schedule, instance)
-    F_tol, P_tol = _tolerant_spaces(instance, tol)
-    _check_steiner(schedule.robots, instance.n_robots, F_tol)
+    F = _FreeSpaceTest.of(instance, tol)
+    _check_steiner(schedule.robots, instance.n_robots, F)
     legs = _Legs.of(schedule.routes)
-    _check_routes(schedule, instance, legs, tol, P_tol)
-    _check_segments_free(legs, F_tol)
+    _check_routes(schedule, instance, legs, tol, F.P_tol)
+    _check_segments_free(legs, F)
     return _check_times(schedule, instance.n_robots, legs, rtol)
 
 
@@ -460,26 +461,44 @@ def _check_header(schedule: Schedule, instance: Instance) -> None:
         raise ScheduleError(f"unknown metric {schedule.metric!r}")
 
 
-def _tolerant_spaces(instance: Instance, tol: float) -> tuple[Any, Any]:
-    """The free space and the domain, widened by ``tol`` and prepared: (F_tol, P_tol)."""
-    P = instance.domain.polygon
-    # The free space, slightly widened: float wake points may sit a rounding error outside,
-    # and the kernel's free space replaces round corners by chords that cut up to 0.5% of r
-    # into them; 1% of r is allowed here.
-    F = P.buffer(-instance.radius * (1 - _CHORD)) if instance.radius > 0 else P
-    F_tol = F.buffer(tol)
-    P_tol = P.buffer(tol)
-    shapely.prepare(F_tol)
-    shapely.prepare(P_tol)
-    return F_tol, P_tol
+@dataclass(frozen=True)
+class _FreeSpaceTest:
+    """Membership in the free space, decided exactly from the domain: a point or segment is
+    in ``F`` when it lies in ``P`` (widened by ``tol`` for rounding) and, for discs, at least
+    ``r (1 - _SLACK) - tol`` from every wall.  No eroded polygon is built, so no polygonal
+    approximation of the round corners enters the check."""
+
+    P_tol: Any
+    boundary: Any
+    clearance: float
+
+    @classmethod
+    def of(cls, instance: Instance, tol: float) -> _FreeSpaceTest:
+        P = instance.domain.polygon
+        P_tol = P.buffer(tol)
+        shapely.prepare(P_tol)
+        r = instance.radius
+        clearance = r * (1 - _SLACK) - tol if r > 0 else -math.inf
+        return cls(P_tol, P.boundary, clearance)
+
+    def covers(self, geoms: NDArray[Any]) -> NDArray[np.bool_]:
+        """(K,) bool: which geometries (points or segments) lie in the free space."""
+        inside = np.asarray(shapely.covers(self.P_tol, geoms), dtype=bool)
+        if self.clearance > 0 and inside.any():
+            idx = np.flatnonzero(inside)
+            inside[idx] = shapely.distance(self.boundary, geoms[idx]) >= self.clearance
+        return inside
 
 
-def _check_steiner(R: NDArray[np.float64], n: int, F_tol: Any) -> None:
+def _check_steiner(R: NDArray[np.float64], n: int, F: _FreeSpaceTest) -> None:
     """Every Steiner robot (rows ``n:`` of ``R``) in the free space."""
-    m = len(R)
-    if m > n and not shapely.intersects_xy(F_tol, R[n:, 0], R[n:, 1]).all():
-        bad = n + int(np.flatnonzero(~shapely.intersects_xy(F_tol, R[n:, 0], R[n:, 1]))[0])
-        raise ScheduleError(f"Steiner robot {bad} at {R[bad].tolist()} is not in the free space")
+    if len(R) > n:
+        ok = F.covers(shapely.points(R[n:]))
+        if not ok.all():
+            bad = n + int(np.flatnonzero(~ok)[0])
+            raise ScheduleError(
+                f"Steiner robot {bad} at {R[bad].tolist()} is not in the free space"
+            )
 
 
 def _check_routes(
@@ -579,8 +598,8 @@ def _first_bad_leg(
     return i, f"robot {robot} leg {k} ends at {ends[i].tolist()}, which does not see its target {j}"
 
 
-def _check_segments_free(legs: _Legs, F_tol: Any) -> None:
-    """Every route segment inside the (widened) free space, tested in one vectorised call."""
+def _check_segments_free(legs: _Legs, F: _FreeSpaceTest) -> None:
+    """Every route segment inside the free space, tested in one vectorised call."""
     if len(legs.points) < 2:
         return
     # Segment s joins points s and s + 1 when both belong to one leg.
@@ -590,7 +609,7 @@ def _check_segments_free(legs: _Legs, F_tol: Any) -> None:
     if not len(seg):
         return
     all_segs = np.stack([legs.points[seg], legs.points[seg + 1]], axis=1)
-    inside = shapely.covers(F_tol, shapely.linestrings(all_segs))
+    inside = F.covers(shapely.linestrings(all_segs))
     if not inside.all():
         s = int(seg[np.flatnonzero(~inside)[0]])
         leg = int(np.searchsorted(legs.start, s, side="right") - 1)
