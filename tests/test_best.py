@@ -152,3 +152,49 @@ def test_the_distances_the_search_reads_are_the_matrix_entries() -> None:
     assert len(seen) > inst.n_robots
     assert all(v == D[i, j] for i, j, v in seen)
     assert found.score[0] <= max(best_module.evaluate_tree(start, inst.awake, D.tolist()))
+
+
+@pytest.mark.parametrize(("n", "radius"), [(17, 0.0), (70, 0.0), (60, 0.2)])
+def test_relocate_is_the_exhaustive_move_where_its_waker_is_a_neighbour(
+    n: int, radius: float
+) -> None:
+    # The dense version tried a moved subtree under every robot; the sparse one under the
+    # neighbourhood of _wakers.  Both scan their wakers in wake order, so when the
+    # exhaustive winner's waker is among the neighbourhood the sparse move finds the same
+    # insertion, else one at most as good.  On 17 robots every robot is a neighbour.
+    from swarmsim.metrics import ContactMetric
+    from swarmsim.planners import best as B
+    from swarmsim.planners.nearest import NearestUnclaimed
+
+    inst = random_instance(40 + n, n=n, holes=4, radius=radius)
+    met = ContactMetric(inst.domain, inst.radius, inst.positions)
+    D = met.matrix().tolist()
+    claimed = np.zeros(n, dtype=bool)
+    claimed[list(inst.awake)] = True
+    finder = NearestUnclaimed(met, claimed)
+    start = B.greedy_children(finder, inst.awake, n)
+    search = B._Search(
+        start, inst.awake, B._Distances(met, finder), finder, np.random.default_rng(0)
+    )
+    same = 0
+    for u in range(n):
+        if search.is_root[u]:
+            continue
+        v = search.parent[u]
+        pos = search.children[v].index(u)
+        sparse = search.best_insertion(u)  # leaves u cut out
+        W, order = B._walk(search.children, search.roots, D, n)
+        Hu = B._subtree_height(search.children, u, D)
+        A = B._subtree_maxima(W, order, search.parent)
+        OUT = B._outside_maxima(search.children, search.roots, order, A, W)
+        wakers = search._wakers(u, v, W, order)
+        full = B._best_place(search.children, order, D, u, Hu, W, A, OUT)
+        search.children[v].insert(pos, u)
+        assert sparse is not None and full is not None
+        assert sparse[0] >= full[0]
+        if full[1] in wakers:
+            assert sparse == full
+            same += 1
+        if n - 1 <= B.NEIGHBOURS:
+            assert wakers == order and sparse == full
+    assert same >= (n - len(inst.awake)) // 2
