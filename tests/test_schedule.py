@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 
 import swarmsim
 from swarmsim.schedule import Leg, Route, Schedule, timeline, verify
@@ -266,3 +267,125 @@ def test_json_dict_with_arrays_is_the_same_json() -> None:
     s = _hand_schedule(_line_instance())
     assert encode(s.to_dict(arrays=True)) == encode(s.to_dict())
     assert json.loads(encode(s.to_dict(arrays=True))) == s.to_dict()
+
+
+def _reference_route_checks(s: Schedule, inst: swarmsim.Instance) -> str | None:
+    """The route and segment checks of verify as they were, leg by leg (main before the
+    vectorised version): the message of the first fault, or None."""
+    from swarmsim.schedule import _FreeSpaceTest
+
+    tol = 1e-9 * inst.domain.diagonal
+    F = _FreeSpaceTest.of(inst, tol)
+    R, m = s.robots, s.n_robots
+    seen: set[int] = set()
+    segs, owners = [], []
+    for route in s.routes:
+        if not 0 <= route.robot < m:
+            return f"route of unknown robot {route.robot}"
+        if route.robot in seen:
+            return f"robot {route.robot} has two routes"
+        seen.add(route.robot)
+        here = R[route.robot]
+        for k, leg in enumerate(route.legs):
+            p = leg.path
+            if len(p) == 0 or not np.all(np.isfinite(p)):
+                return f"robot {route.robot} leg {k}: empty or non-finite path"
+            if np.hypot(*(p[0] - here)) > tol:
+                return (
+                    f"robot {route.robot} leg {k} starts at {p[0].tolist()}, not where the "
+                    f"previous leg ended ({here.tolist()})"
+                )
+            segs += [np.array([p[t], p[t + 1]]) for t in range(len(p) - 1)]
+            owners += [(route.robot, k)] * (len(p) - 1)
+            here = p[-1]
+            j = leg.target
+            if j is None:
+                continue
+            if not 0 <= j < m:
+                return f"robot {route.robot} leg {k}: unknown target {j}"
+            if s.metric == "geodesic":
+                gap = float(np.hypot(*(here - R[j])))
+                if gap > 2 * inst.radius + tol:
+                    return (
+                        f"robot {route.robot} leg {k} ends {gap:.6g} from its target {j}, "
+                        f"more than the contact distance {2 * inst.radius:g}"
+                    )
+            elif not (np.allclose(here, R[j]) or F.P_tol.covers(shapely.linestrings([here, R[j]]))):
+                return (
+                    f"robot {route.robot} leg {k} ends at {here.tolist()}, which does not "
+                    f"see its target {j}"
+                )
+    for seg, (robot, k) in zip(segs, owners, strict=True):
+        if not F.covers(np.array([shapely.linestrings(seg)]))[0]:
+            return f"robot {robot} leg {k} leaves the free space on segment {seg.tolist()}"
+    return None
+
+
+def _damaged(s: Schedule, inst: swarmsim.Instance, rng: np.random.Generator) -> list[Route]:
+    """``s``'s routes with one to three random faults of the kinds verify names."""
+    routes = [Route(r.robot, tuple(Leg(g.target, g.path.copy()) for g in r.legs)) for r in s.routes]
+    hole = np.asarray(inst.domain.holes[0]).mean(axis=0)
+    for _ in range(int(rng.integers(1, 4))):
+        kind = int(rng.integers(8))
+        r = int(rng.choice([q for q, route in enumerate(routes) if route.legs]))
+        route = routes[r]
+        if kind == 6:
+            routes.insert(int(rng.integers(len(routes) + 1)), Route(route.robot, ()))
+            continue
+        if kind == 7:
+            routes.insert(int(rng.integers(len(routes) + 1)), Route(s.n_robots + 2, ()))
+            continue
+        k = int(rng.integers(len(route.legs)))
+        leg = route.legs[k]
+        p, target = leg.path.copy(), leg.target
+        if kind == 0:
+            p[0] += rng.normal(scale=0.3, size=2)
+        elif kind == 1:
+            target = int(rng.choice([-2, s.n_robots, s.n_robots + 5]))
+        elif kind == 2:
+            p[int(rng.integers(len(p)))] = [np.nan, np.inf][int(rng.integers(2))]
+        elif kind == 3:
+            p[-1] += rng.normal(scale=0.3, size=2)
+        elif kind == 4:
+            p = np.vstack([p[:1], hole, p]) if len(p) else p
+        else:
+            target = int(rng.integers(s.n_robots))
+        legs = list(route.legs)
+        legs[k] = Leg(target, p)
+        routes[r] = Route(route.robot, tuple(legs))
+    return routes
+
+
+@pytest.mark.parametrize(
+    ("method", "metric", "radius"),
+    [("cfa", "geodesic", 0.0), ("greedy", "geodesic", 0.2), ("cfa", "visibility", 0.0)],
+)
+def test_vectorised_checks_name_the_fault_the_leg_by_leg_checks_named(method, metric, radius):
+    from test_planners import random_instance
+
+    from swarmsim.schedule import _check_routes, _check_segments_free, _FreeSpaceTest, _Legs
+
+    inst = random_instance(31, n=30, radius=radius)
+    s = swarmsim.plan(inst, method, metric)
+    assert _reference_route_checks(s, inst) is None
+    rng = np.random.default_rng(7)
+    faults = 0
+    for _ in range(60):
+        bad = _from(s, _damaged(s, inst, rng))
+        want = _reference_route_checks(bad, inst)
+        tol = 1e-9 * inst.domain.diagonal
+        F = _FreeSpaceTest.of(inst, tol)
+        legs = _Legs.of(bad.routes)
+        try:
+            _check_routes(bad, inst, legs, tol, F.P_tol)
+            _check_segments_free(legs, F)
+            got = None
+        except swarmsim.ScheduleError as e:
+            got = str(e)
+        assert got == want
+        faults += want is not None
+        if want is not None:
+            with pytest.raises(swarmsim.ScheduleError) as info:
+                verify(bad, inst)
+            assert str(info.value) == want
+    assert faults >= 50
