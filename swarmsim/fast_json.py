@@ -70,7 +70,35 @@ def encode(data: Any) -> bytes:
         return _stdlib(data)
     if not raw.isascii() or b"\x7f" in raw:
         return _stdlib(data)  # ensure_ascii escapes these
-    return _reindent(_ODD_NUMBER.sub(_python_number, raw)) + b"\n"
+    return _reindent(_python_numbers(raw)) + b"\n"
+
+
+def _python_numbers(raw: bytes) -> bytes:
+    """``raw`` with the numbers orjson spells unlike ``repr`` rewritten.
+
+    Such numbers are rare, and each contains ``e-`` or ``0.0000``: the lines holding those
+    (found by ``bytes.find``, which is fast) are the only ones the regular expression reads,
+    so a 100,000-robot schedule is not scanned byte by byte in Python's regex engine.
+    """
+    lines: set[int] = set()
+    for needle in (b"e-", b"0.0000"):
+        at = raw.find(needle)
+        while at >= 0:
+            start = raw.rfind(b"\n", 0, at) + 1
+            lines.add(start)
+            end = raw.find(b"\n", at)
+            at = raw.find(needle, len(raw) if end < 0 else end)
+    if not lines:
+        return raw
+    out: list[bytes] = []
+    done = 0
+    for start in sorted(lines):
+        end = raw.find(b"\n", start)
+        end = len(raw) if end < 0 else end
+        out += [raw[done:start], _ODD_NUMBER.sub(_python_number, raw[start:end])]
+        done = end
+    out.append(raw[done:])
+    return b"".join(out)
 
 
 def _python_number(match: re.Match[bytes]) -> bytes:
