@@ -393,9 +393,13 @@ def write_distance_matrix(
         for s in range(0, n, block):
             e = min(n, s + block)
             first = s if symmetric else 0
-            ii = np.repeat(np.arange(s, e), n - first)
-            jj = np.tile(np.arange(first, n), e - s)
-            out[s:e, first:] = _entries(m, ii, jj).reshape(e - s, n - first)
+            if symmetric:
+                assert isinstance(m, ContactMetric)
+                out[s:e, s:] = m.oracle.distance_block(s, e)
+            else:
+                ii = np.repeat(np.arange(s, e), n - first)
+                jj = np.tile(np.arange(first, n), e - s)
+                out[s:e, first:] = _entries(m, ii, jj).reshape(e - s, n - first)
             if symmetric and s:
                 out[s:e, :s] = out[:s, s:e].T
             log.debug("distances: rows %d..%d of %d", s, e, n)

@@ -603,6 +603,47 @@ class GeodesicOracle:
             live = live[~done]
         return out
 
+    def distance_block(self, s: int, e: int) -> NDArray[np.float64]:
+        """Rows ``s:e`` of :attr:`distances` from column ``s`` on, bit for bit, without it.
+
+        The matrix is symmetric, so its columns before ``s`` are the rows before ``s``
+        transposed: filling the file of a matrix block by block needs only this part.  The
+        same sums as :attr:`distances` (each entry's min-plus terms do not depend on the
+        rows computed alongside; the tangent tables of every point, O(N R), are built once),
+        for O((e - s) N R) time and O((e - s) N) memory.
+
+        Parameters
+        ----------
+        s, e : int
+            ``0 <= s <= e <= N``.
+
+        Returns
+        -------
+        ndarray of shape (e - s, N - s), float64
+        """
+        n = self.n_points
+        TR, TRD = self.to_reflex, self.to_reflex_direct
+        # via[i, j] and via[j, i] of the dense matrix for i in the block, j >= s.
+        there = min_plus(TR[s:e], TRD[s:].T)
+        back = min_plus(TR[s:], TRD[s:e].T).T
+        b, w = e - s, n - s
+        ii, jj = np.nonzero(np.arange(w)[None, :] > np.arange(b)[:, None])
+        pi, pj = ii + s, jj + s
+        eu = np.hypot(*(self.points[pi] - self.points[pj]).T)
+        slack = 1e-12 * eu
+        need = (there[ii, jj] > eu + slack) | (back[ii, jj] > eu + slack)
+        k = np.flatnonzero(need)
+        k = k[self.direct_visible(pi[k], pj[k])]
+        ii, jj, direct = ii[k], jj[k], eu[k]
+        there[ii, jj] = np.minimum(there[ii, jj], direct)
+        back[ii, jj] = np.minimum(back[ii, jj], direct)
+        out = np.minimum(there, back)
+        # Below the diagonal of the block's square: the mirror of the entries above it.
+        low_i, low_j = np.tril_indices(b, k=-1)
+        out[low_i, low_j] = out[low_j, low_i]
+        out[np.arange(b), np.arange(b)] = 0.0
+        return out
+
     def _pair_matrix(self, stop: float) -> NDArray[np.float64]:
         n = self.n_points
         reach = self._reach(stop) if stop > 0 else None
