@@ -22,13 +22,14 @@ the output is always exactly ``json.dumps(jsonable(data), indent=1) + "\\n"``.
 from __future__ import annotations
 
 import json
+import math
 import re
 from typing import Any
 
 import numpy as np
 import orjson
 
-__all__ = ["encode"]
+__all__ = ["encode", "jsonable"]
 
 # Types the standard library cannot write (dataclasses, dates, subclasses) go to it anyway,
 # so that they fail (or are written) as they always were.
@@ -125,9 +126,18 @@ def _reindent(raw: bytes) -> bytes:
     return raw.replace(b"\n\0", b"\n")
 
 
-def _stdlib(data: Any) -> bytes:
-    from swarmsim.io import jsonable
+def jsonable(value: Any) -> Any:
+    """Replace non-finite floats by ``None`` (JSON has no Infinity), recursively."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    return value
 
+
+def _stdlib(data: Any) -> bytes:
     text = json.dumps(jsonable(_plain(data)), indent=1, allow_nan=False)
     return (text + "\n").encode("ascii")
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import stat
 import sys
@@ -13,19 +12,9 @@ from pathlib import Path
 from typing import Any
 
 from swarmsim.errors import OutputError
+from swarmsim.fast_json import encode, jsonable
 
 __all__ = ["OutputError", "atomic_output", "jsonable", "write_bytes", "write_json", "write_text"]
-
-
-def jsonable(value: Any) -> Any:
-    """Replace non-finite floats by ``None`` (JSON has no Infinity), recursively."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    return value
 
 
 def write_text(path: str | os.PathLike[str], text: str) -> None:
@@ -135,6 +124,4 @@ def write_json(path: str | os.PathLike[str], data: Any) -> None:
     The text is ``json.dumps(data, indent=1)``'s, byte for byte, from the fast encoder
     (:func:`swarmsim.fast_json.encode`); numpy arrays in ``data`` are written as lists.
     """
-    from swarmsim.fast_json import encode
-
     write_bytes(path, encode(data))

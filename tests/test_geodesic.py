@@ -680,7 +680,7 @@ def _lazy_queries_agree(dom: Domain, pts: np.ndarray, radius: float, stop: float
     assert np.array_equal(pairs, _pairs_from_tables(GeodesicOracle(fs, pts), ii, jj, stop))
 
 
-@S.fast(40)
+@S.examples(40)
 @given(S.scenes(min_points=2, max_points=8), st.sampled_from([0.0, 0.05, 0.5]))
 def test_entries_and_pairs_without_the_matrix_are_its_entries(scene, stop: float) -> None:
     dom, pts = scene
