@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import json
-import math
 import os
 import stat
 import sys
@@ -14,19 +12,9 @@ from pathlib import Path
 from typing import Any
 
 from swarmsim.errors import OutputError
+from swarmsim.fast_json import encode, jsonable
 
-__all__ = ["OutputError", "atomic_output", "jsonable", "write_json", "write_text"]
-
-
-def jsonable(value: Any) -> Any:
-    """Replace non-finite floats by ``None`` (JSON has no Infinity), recursively."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    return value
+__all__ = ["OutputError", "atomic_output", "jsonable", "write_bytes", "write_json", "write_text"]
 
 
 def write_text(path: str | os.PathLike[str], text: str) -> None:
@@ -37,16 +25,32 @@ def write_text(path: str | os.PathLike[str], text: str) -> None:
     OutputError
         The parent folder does not exist or is not writable.
     """
+    write_bytes(path, text.encode("utf-8"))
+
+
+def write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` (``"-"``: stdout) atomically.
+
+    Raises
+    ------
+    OutputError
+        The parent folder does not exist or is not writable.
+    """
     if str(path) == "-":
-        sys.stdout.write(text)
-        sys.stdout.flush()
+        buffer = getattr(sys.stdout, "buffer", None)
+        if buffer is None:  # a text-only stream (e.g. io.StringIO)
+            sys.stdout.write(data.decode("utf-8"))
+        else:
+            sys.stdout.flush()
+            buffer.write(data)
+            buffer.flush()
         return
     p = Path(path)
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise OutputError(f"{p}: folder {parent} does not exist")
     with atomic_output(p) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+        tmp.write_bytes(data)
 
 
 @contextlib.contextmanager
@@ -115,5 +119,9 @@ def _umask() -> int:
 
 
 def write_json(path: str | os.PathLike[str], data: Any) -> None:
-    """Write ``data`` as JSON (non-finite floats as ``null``) atomically; ``"-"``: stdout."""
-    write_text(path, json.dumps(jsonable(data), indent=1, allow_nan=False) + "\n")
+    """Write ``data`` as JSON (non-finite floats as ``null``) atomically; ``"-"``: stdout.
+
+    The text is ``json.dumps(data, indent=1)``'s, byte for byte, from the fast encoder
+    (:func:`swarmsim.fast_json.encode`); numpy arrays in ``data`` are written as lists.
+    """
+    write_bytes(path, encode(data))

@@ -34,7 +34,7 @@ from swarmsim.errors import PlannerError
 from swarmsim.geometry.domain import Domain
 from swarmsim.geometry.spanner import Spanner, build_spanner
 from swarmsim.instance import Instance
-from swarmsim.metrics import Metric, make_metric
+from swarmsim.metrics import Metric, MetricCache
 from swarmsim.planners.registry import register
 from swarmsim.planners.steiner import steiner_robots
 from swarmsim.schedule import Leg, Route, Schedule
@@ -109,15 +109,23 @@ def cfa(
     spanner: str = "vrw",
     steiner: str = "paper",
     return_home: bool = True,
+    metric_cache: MetricCache | None = None,
 ) -> Schedule:
-    """Constant-factor algorithm on a bounded-degree spanner (paper, Theorems 1 and 2)."""
+    """Constant-factor algorithm on a bounded-degree spanner (paper, Theorems 1 and 2).
+
+    ``metric_cache``: where the exact legs (links between components, legs from a wake
+    point) take their metric over robots and Steiner robots from, when they need one (the
+    registry passes one, so that the lower bounds reuse it).
+    """
     if not isinstance(return_home, bool):
         raise PlannerError(f"cfa option return_home must be true or false, got {return_home!r}")
     built = cfa_spanner(instance, steiner, spanner)
     n = instance.n_robots
     pts, edges = built.points, built.edges
     sight = instance.sight_range if metric == "visibility" else None
-    legs = EdgeLegs(instance.domain, instance.radius, pts, instance.awake, metric, edges, sight)
+    legs = EdgeLegs(
+        instance.domain, instance.radius, pts, instance.awake, metric, edges, sight, metric_cache
+    )
     routes = cfa_routes(legs, instance.speed, instance.awake, n, return_home)
     stats = {
         "spanner": spanner,
@@ -249,6 +257,7 @@ class EdgeLegs:
         metric: str,
         edges: NDArray[np.int64],
         sight_range: float | None = None,
+        metric_cache: MetricCache | None = None,
     ) -> None:
         self.domain = domain
         self.radius = float(radius)
@@ -261,7 +270,7 @@ class EdgeLegs:
             self.stop = 2.0 * self.radius
         else:
             self.stop = math.inf if sight_range is None else float(sight_range)
-        self._metric: Metric | None = None
+        self._cache = metric_cache or MetricCache(domain, radius, metric, self.sight_range)
         n = len(pts)
         d = pts[edges[:, 1]] - pts[edges[:, 0]]
         if math.isfinite(self.stop):
@@ -278,11 +287,8 @@ class EdgeLegs:
             lst.sort()
 
     def _full_metric(self) -> Metric:
-        if self._metric is None:
-            self._metric = make_metric(
-                self.domain, self.radius, self.pts, self.metric, self.sight_range
-            )
-        return self._metric
+        # Built on first use only: most plans never need an exact leg.
+        return self._cache.get(self.pts)
 
     def _link_components(self, edges: NDArray[np.int64]) -> None:
         n = len(self.pts)
