@@ -2,28 +2,45 @@
 
 Argument parsing and printing only: what is planned, simulated and reported is decided by
 :mod:`swarmsim.pipeline` (the planner table, planning at the simulation radius, the
-settings layers) and the library modules it calls.  Subcommands register themselves in
-:data:`COMMANDS` through :func:`command`; each gets its own argparse sub-parser and
-returns an exit code.
+settings layers) and the library modules it calls; how outputs are written, by
+:mod:`swarmsim.io`.  Subcommands register themselves in :data:`COMMANDS` through
+:func:`command`; each gets its own argparse sub-parser, checks every output path it will
+write before it does any work, and returns an exit code (:data:`EXIT_STATUS`).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import json
 import logging
+import signal
 import sys
-from collections.abc import Callable, Sequence
+import threading
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from types import FrameType
+from typing import Any, NoReturn
 
 import numpy as np
 
-from swarmsim.errors import CliError, SwarmsimError
-from swarmsim.io import write_json
+from swarmsim.errors import CliError, OutputError, SwarmsimError
+from swarmsim.io import check_outputs, jsonable, open_output, write_json
 from swarmsim.metrics import METRICS, distance_matrix
 from swarmsim.version import __version__
 
-__all__ = ["CliError", "build_parser", "main"]
+__all__ = ["EXIT_STATUS", "CliError", "build_parser", "main"]
+
+#: What the exit code says, for scripts (also in ``swarmsim --help``).
+EXIT_STATUS = """\
+exit status:
+  0    done; for `run`, every robot was woken
+  1    `run` ended with sleepers still asleep or robots stuck (the report says which
+       and why)
+  2    a user error: bad input, option or output path (one line on stderr); for
+       `compare`, a planner refused the scenario (the other rows are printed)
+  130  interrupted (SIGINT, Ctrl-C); 143: terminated (SIGTERM); outputs left as they were
+"""
 
 log = logging.getLogger("swarmsim")
 
@@ -52,10 +69,11 @@ def _distances_args(p: argparse.ArgumentParser) -> None:
 def _distances(args: argparse.Namespace) -> int:
     from swarmsim.scenario import load_scenario
 
+    check_outputs([args.json])
     sc = load_scenario(args.scenario)
     D = distance_matrix(sc.instance, metric=args.metric)
     if args.json:
-        write_json(args.json, {"metric": args.metric, "distances": D.tolist()})
+        _write_distances(args.json, args.metric, D)
         return 0
     n = len(D)
     finite = D[np.isfinite(D) & ~np.eye(n, dtype=bool)]
@@ -64,15 +82,27 @@ def _distances(args: argparse.Namespace) -> int:
     print(f"{sc.name}: {n} robots, metric {args.metric}")
     if len(finite):
         print(
-            f"  pairwise distance: min {finite.min():.4f}  median {np.median(finite):.4f}  "
-            f"max {finite.max():.4f}"
+            f"  pairwise distance: min {finite.min():.6g}  median {np.median(finite):.6g}  "
+            f"max {finite.max():.6g}"
         )
-    print(f"  farthest sleeper from the awake set: {far:.4f}")
+    print(f"  farthest sleeper from the awake set: {far:.6g}")
     print(f"  unreachable pairs: {int((~np.isfinite(D)).sum())}")
     return 0
 
 
+def _write_distances(path: str, metric: str, D: np.ndarray) -> None:
+    """The Distances JSON, one matrix row per line, written row by row (no N x N list of
+    Python floats)."""
+    with open_output(path, "w") as fh:
+        fh.write(f'{{"metric": {json.dumps(metric)}, "distances": [')
+        for i, row in enumerate(D):
+            fh.write(",\n " if i else "\n ")
+            fh.write(json.dumps(jsonable(row.tolist()), allow_nan=False))
+        fh.write("\n]}\n")
+
+
 def _parse_value(text: str) -> Any:
+    """A ``-S`` value: the settings check their own types, so a plain reading will do."""
     low = text.lower()
     if low in ("true", "false"):
         return low == "true"
@@ -86,14 +116,28 @@ def _parse_value(text: str) -> Any:
     return text
 
 
-def _options(pairs: list[str] | None) -> dict[str, Any]:
-    out: dict[str, Any] = {}
+def _pairs(pairs: list[str] | None, flag: str) -> dict[str, str]:
+    """``KEY=VALUE`` arguments as text by key (``-`` in keys read as ``_``)."""
+    out: dict[str, str] = {}
     for item in pairs or []:
         key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise CliError(f"--option {item!r}: expected KEY=VALUE")
-        out[key.strip().replace("-", "_")] = _parse_value(value.strip())
+        if not sep or not key.strip():
+            raise CliError(f"{flag} {item!r}: expected KEY=VALUE")
+        out[key.strip().replace("-", "_")] = value.strip()
     return out
+
+
+def _settings(pairs: list[str] | None) -> dict[str, Any]:
+    return {k: _parse_value(v) for k, v in _pairs(pairs, "-S").items()}
+
+
+def _planner_options(sc: Any, planner: str | None, metric: str | None, pairs: Any) -> Any:
+    """The planner that will run and its ``-O`` options read by their registered types."""
+    from swarmsim.pipeline import choose_planner
+    from swarmsim.planners.registry import parse_options
+
+    choice = choose_planner(sc, planner, metric)
+    return parse_options(choice.method, _pairs(pairs, "-O"))
 
 
 def _plan_args(p: argparse.ArgumentParser) -> None:
@@ -119,17 +163,20 @@ def _plan(args: argparse.Namespace) -> int:
     from swarmsim.pipeline import plan_scenario
     from swarmsim.scenario import load_scenario
 
+    check_outputs([args.json, args.png])
+    if args.png:
+        from swarmsim.render import check_output
+
+        check_output(args.png, (".png",))
     sc = load_scenario(args.scenario)
+    options = _planner_options(sc, args.planner, args.metric, args.option)
     png_size = None
     if args.png:
-        from swarmsim.render import check_output, options_from_table, parse_size
+        from swarmsim.render import options_from_table, parse_size
 
-        check_output(args.png, (".png",))  # before planning: fail fast
         table = options_from_table(sc.render)
         png_size = parse_size(args.size, what="--size") if args.size else table.get("size")
-    planned = plan_scenario(
-        sc, planner=args.planner, metric=args.metric, options=_options(args.option)
-    )
+    planned = plan_scenario(sc, planner=args.planner, metric=args.metric, options=options)
     sched = planned.schedule
     if args.png:
         from swarmsim.planners.cfa import schedule_spanner
@@ -149,18 +196,21 @@ def _plan(args: argparse.Namespace) -> int:
         if args.json == "-":
             return 0
     lb = sched.info["lower_bounds"]["best"]
-    ratio = sched.makespan / lb if lb > 0 else float("inf")
     choice = planned.choice
     print(
         f"{sc.name}: {sc.instance.n_robots} robots, planner {choice.method}, metric {choice.metric}"
     )
-    print(f"  makespan      {sched.makespan:.4f}")
+    print(f"  makespan      {sched.makespan:.6g}")
     if sched.n_robots > sched.n_scenario:
         print(
-            f"  makespan_all  {sched.makespan_all:.4f}  "
+            f"  makespan_all  {sched.makespan_all:.6g}  "
             f"(with {sched.n_robots - sched.n_scenario} Steiner robots)"
         )
-    print(f"  lower bound   {lb:.4f}  (ratio {ratio:.3f})")
+    if lb > 0:
+        print(f"  lower bound   {lb:.6g}  (ratio {sched.makespan / lb:.4g})")
+    else:
+        # A zero bound (nobody asleep, or sight from the start) gives no ratio.
+        print(f"  lower bound   {lb:.6g}  (ratio -)")
     print(f"  planner time  {sched.info['planning_time']:.3f} s")
     return 0
 
@@ -177,6 +227,7 @@ def _spanner(args: argparse.Namespace) -> int:
     from swarmsim.planners.cfa import cfa_spanner
     from swarmsim.scenario import load_scenario
 
+    check_outputs([args.json])
     sc = load_scenario(args.scenario)
     built = cfa_spanner(sc.instance, args.steiner, args.kind)
     pts, edges = built.points, built.edges
@@ -287,10 +338,21 @@ def _video_plan(args: argparse.Namespace, table: Any, stem: str) -> dict[str, An
     plot = args.plot or f"renders/{stem}.wake.png"
     for path, given in ((out, args.out), (plot, args.plot)):
         if not given:
-            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            _make_folder(Path(path).parent)
     check_output(out, EXTENSIONS)
     check_output(plot, (".png", ".svg", ".pdf"))
     return {"out": out, "plot": plot, "options": opts}
+
+
+def _make_folder(folder: Path) -> None:
+    """Create a default output folder (``renders/``), or say in one line why it cannot be."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(
+            f"{folder}: cannot create the default output folder ({exc.strerror}); "
+            "give --out and --plot, or --no-render"
+        ) from None
 
 
 def _render_outputs(rec: Any, report: Any, plan: dict[str, Any], quiet: bool = False) -> None:
@@ -313,16 +375,22 @@ def _run(args: argparse.Namespace) -> int:
     from swarmsim.report import summary_table
     from swarmsim.scenario import load_scenario
 
+    video_paths = [] if args.no_render else [args.out, args.plot]
+    check_outputs([args.report, args.recording, *video_paths])
     sc = load_scenario(args.scenario)
+    options = _planner_options(sc, args.planner, args.metric, args.option)
+    settings = _settings(args.set)
     video = None if args.no_render else _video_plan(args, sc.render, sc.name)
     if video is not None and not args.report:
         args.report = f"renders/{sc.name}-report.json"
+    videos = [video["out"], video["plot"]] if video is not None else []
+    check_outputs([args.report, args.recording, *videos])
     result = run_scenario(
         sc,
         planner=args.planner,
         metric=args.metric,
-        options=_options(args.option),
-        settings=_options(args.set),
+        options=options,
+        settings=settings,
         trigger=args.trigger,
         ghost=args.ghost,
         seed=args.seed,
@@ -330,13 +398,10 @@ def _run(args: argparse.Namespace) -> int:
     rec, report = result.recording, result.report.to_dict()
     if args.recording:
         rec.save(args.recording)
+    quiet = args.quiet or args.report == "-"  # stdout carries the Report JSON
     if args.report:
         write_json(args.report, report)
-        if args.report == "-":
-            if video is not None:
-                _render_outputs(rec, report, video, quiet=True)
-            return 0
-    if not args.quiet:
+    if not quiet:
         choice = result.choice
         print(
             f"{sc.name}: {sc.instance.n_robots} robots, planner {choice.method}, "
@@ -344,8 +409,23 @@ def _run(args: argparse.Namespace) -> int:
         )
         print(summary_table(result.report))
     if video is not None:
-        _render_outputs(rec, report, video, quiet=args.quiet)
-    return 0
+        _render_outputs(rec, report, video, quiet=quiet)
+    return _run_status(result.report, quiet)
+
+
+def _run_status(report: Any, quiet: bool) -> int:
+    """0 when everybody was woken; 1 (with a line on stderr) when sleepers or stuck robots
+    remain."""
+    asleep, stuck = len(report.never_woken), len(report.stuck)
+    if not asleep and not stuck:
+        return 0
+    if not quiet:
+        parts = [f"{asleep} robot{'s' if asleep != 1 else ''} never woken"] if asleep else []
+        if stuck:
+            parts.append(f"{stuck} robot{'s' if stuck != 1 else ''} stuck")
+        why = report.simulation.end_reason
+        print(f"swarmsim: run incomplete: {', '.join(parts)} ({why})", file=sys.stderr)
+    return 1
 
 
 def _render_args(p: argparse.ArgumentParser) -> None:
@@ -357,8 +437,10 @@ def _render_args(p: argparse.ArgumentParser) -> None:
 def _render(args: argparse.Namespace) -> int:
     from swarmsim.simulation.recording import Recording
 
+    check_outputs([args.out, args.plot])
     rec = Recording.load(args.recording)
     video = _video_plan(args, {}, Path(args.recording).stem)
+    check_outputs([video["out"], video["plot"]])
     print(f"{args.recording}: {rec.n_robots} robots, {rec.n_frames} frames")
     _render_outputs(rec, rec.report(), video)
     return 0
@@ -386,23 +468,29 @@ def _compare_args(p: argparse.ArgumentParser) -> None:
 @command("compare", "plan a scenario with several planners, side by side", _compare_args)
 def _compare(args: argparse.Namespace) -> int:
     from swarmsim.pipeline import choose_planner, compare_planners
-    from swarmsim.planners import planner_names
+    from swarmsim.planners.registry import parse_options, planner_spec
     from swarmsim.scenario import load_scenario
 
-    sc = load_scenario(args.scenario)
+    check_outputs([args.json])
     names = [n.strip() for n in args.planners.split(",") if n.strip()]
-    known = planner_names()
+    if not names:
+        raise CliError("--planners: no planner named")
     for n in names:
-        if n not in known:
-            raise CliError(f"--planners: unknown planner {n!r} (valid: {', '.join(known)})")
-    per: dict[str, dict[str, Any]] = {n: {} for n in names}
-    for key, value in _options(args.option).items():
+        try:
+            planner_spec(n)
+        except SwarmsimError as exc:
+            raise CliError(f"--planners: {exc}") from None
+    texts: dict[str, dict[str, str]] = {n: {} for n in names}
+    for key, value in _pairs(args.option, "-O").items():
         name, dot, opt = key.partition(".")
-        if not dot or name not in per:
+        if not dot or name not in texts or not opt:
             raise CliError(f"-O {key}: expected PLANNER.KEY=VALUE with a planner of --planners")
-        per[name][opt] = value
+        texts[name][opt] = value
+    per = {n: parse_options(n, t) for n, t in texts.items()}
+    sc = load_scenario(args.scenario)
     metric = choose_planner(sc, metric=args.metric).metric
     rows = compare_planners(sc, names, metric=metric, options=per)
+    refused = [r for r in rows if r.schedule is None]
     if args.json:
         write_json(
             args.json,
@@ -410,26 +498,36 @@ def _compare(args: argparse.Namespace) -> int:
                 "scenario": sc.name,
                 "n_robots": sc.instance.n_robots,
                 "metric": metric,
+                "lower_bound": rows[0].lower_bound,
                 "planners": [row.to_dict() for row in rows],
             },
         )
-        if args.json == "-":
-            return 0
-    print(f"{sc.name}: {sc.instance.n_robots} robots, metric {metric}")
-    print(f"  {'planner':<8} {'makespan':>10} {'lower bd':>10} {'ratio':>7} {'time s':>8}  note")
+    if args.json != "-":
+        _print_comparison(sc, metric, rows)
+    if refused:
+        why = "; ".join(f"{r.choice.method}: {r.refused}" for r in refused)
+        print(f"swarmsim: error: planner refused the scenario: {why}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _print_comparison(sc: Any, metric: str, rows: Sequence[Any]) -> None:
+    lb = rows[0].lower_bound
+    bound = f", lower bound {lb:.6g}" if lb is not None else ""
+    print(f"{sc.name}: {sc.instance.n_robots} robots, metric {metric}{bound}")
+    print(f"  {'planner':<8} {'makespan':>10} {'ratio':>7} {'time s':>8}  note")
     for row in rows:
         n, sched = row.choice.method, row.schedule
         if sched is None:
-            print(f"  {n:<8} {'-':>10} {'-':>10} {'-':>7} {'-':>8}  refused: {row.refused}")
+            print(f"  {n:<8} {'-':>10} {'-':>7} {'-':>8}  refused: {row.refused}")
             continue
         ratio = f"{row.ratio:.3f}" if row.ratio is not None else "-"
         extra = sched.n_robots - sched.n_scenario
         note = f"{extra} Steiner robots" if extra else ""
         print(
-            f"  {n:<8} {sched.makespan:>10.4f} {row.lower_bound:>10.4f} {ratio:>7} "
+            f"  {n:<8} {sched.makespan:>10.6g} {ratio:>7} "
             f"{sched.info['planning_time']:>8.3f}  {note}"
         )
-    return 0
 
 
 def _import_args(p: argparse.ArgumentParser) -> None:
@@ -448,8 +546,9 @@ def _import_2017(args: argparse.Namespace) -> int:
     from swarmsim.io import write_text
     from swarmsim.scenario import scenario_to_toml
 
-    sc = contest_problem(args.problem_set, args.problem, what="--problem")
     out = args.out or f"contest2017-{args.problem}.toml"
+    check_outputs([out])
+    sc = contest_problem(args.problem_set, args.problem, what="--problem")
     header = f"# {sc.description}\n# Imported from {Path(args.problem_set).name} by swarmsim.\n"
     write_text(out, header + scenario_to_toml(sc))
     if out != "-":
@@ -457,16 +556,32 @@ def _import_2017(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a usage mistake said in one line (``swarmsim: error: ...``), exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        sys.stderr.write(f"swarmsim: error: {self.prog}: {message} (see {self.prog} --help)\n")
+        raise SystemExit(2)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="swarmsim",
         description="Freeze-tag planning inside polygons, executed in 2D physics.",
+        epilog=EXIT_STATUS,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"swarmsim {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress to stderr")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (help_text, add_args, fn) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
+        p = sub.add_parser(
+            name,
+            help=help_text,
+            description=help_text,
+            epilog=EXIT_STATUS,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
         add_args(p)
         # Also after the subcommand; SUPPRESS keeps an unset flag from overwriting the
         # main parser's value.
@@ -481,10 +596,54 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Interrupted(BaseException):
+    """SIGINT or SIGTERM arrived: unwinds the command like Ctrl-C does, so that every
+    ``finally`` removes its temporary files and ends its encoder."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def _interruptible() -> Iterator[None]:
+    """Turn SIGINT and SIGTERM into :class:`_Interrupted` while a command runs.
+
+    After the first signal both are ignored until the command has unwound, so a second
+    Ctrl-C cannot cut the clean-up short.  A signal ignored when swarmsim started (a job
+    started with ``nohup`` or ``&``) stays ignored.  Only the main thread can set signal
+    handlers; elsewhere (a test calling :func:`main` from a thread) nothing changes.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        for s in _SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
+        raise _Interrupted(signum)
+
+    old = {s: signal.getsignal(s) for s in _SIGNALS}
+    for s, handler in old.items():
+        if handler != signal.SIG_IGN:
+            signal.signal(s, on_signal)
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler if handler is not None else signal.SIG_DFL)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code (0 ok, 2 user error)."""
+    """Run the command line; returns the exit code (:data:`EXIT_STATUS`)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a usage error (already said)
+        return exc.code if isinstance(exc.code, int) else 2
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(name)s: %(message)s",
@@ -493,12 +652,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        return int(args.handler(args))
+        with _interruptible():
+            return int(args.handler(args))
     except SwarmsimError as exc:
-        print(f"swarmsim: error: {exc}", file=sys.stderr)
+        print(f"swarmsim: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
+    except (_Interrupted, KeyboardInterrupt) as exc:
+        signum = exc.signum if isinstance(exc, _Interrupted) else signal.SIGINT
+        name = "terminated (SIGTERM)" if signum == signal.SIGTERM else "interrupted (SIGINT)"
+        print(f"swarmsim: {name}; outputs left as they were", file=sys.stderr)
+        return 128 + int(signum)
     except BrokenPipeError:
         return 0
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split("\n")) if "\n" in text else text
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -20,6 +20,7 @@ The tree::
     ├── ReportError               a malformed Report JSON (report)
     ├── RenderError               a size, frame rate, extension or undrawable value (render)
     ├── OutputError               an output path that cannot be written (io, render)
+    ├── MemoryBudgetError         work that would need more memory than the budget (memory)
     └── CliError                  a malformed command-line argument (cli)
 
 Every class except :class:`SwarmsimError` itself also derives from :class:`ValueError`.
@@ -33,6 +34,7 @@ __all__ = [
     "CliError",
     "InvalidDomainError",
     "InvalidInstanceError",
+    "MemoryBudgetError",
     "OutputError",
     "PlannerError",
     "RecordingError",
@@ -124,6 +126,11 @@ class RenderError(SwarmsimError, ValueError):
 
 class OutputError(SwarmsimError, ValueError):
     """An output file cannot be written where asked."""
+
+
+class MemoryBudgetError(SwarmsimError, ValueError):
+    """Work that would need more memory than the budget (:mod:`swarmsim.memory`), refused
+    before it starts."""
 
 
 class CliError(SwarmsimError, ValueError):

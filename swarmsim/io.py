@@ -1,4 +1,31 @@
-"""Writing result files atomically: a temporary name in the same folder, then a rename."""
+"""The one writer of swarmsim's output files: what is at the path decides how it is written.
+
+Every file swarmsim writes (videos, plots, pictures, the Report, Schedule, Distances and
+Spanner JSON, recordings, scenario files) goes through :func:`open_output` (a file object)
+or :func:`output_file` (a path a third party such as ffmpeg writes to).  What happens
+depends on what the path names when the writing ends:
+
+- **a regular file, or nothing yet**: the content goes to a temporary file in the same
+  folder (``.NAME.XXXX.part.EXT``), is flushed to disk (fsync) and renamed onto the path,
+  so a reader sees the old file or the complete new one, never half of one.  The new file
+  keeps the permission bits (and, where allowed, the owner) of the file it replaces; a new
+  file gets ``0o666`` less the umask, as a plain ``open`` would give it.
+- **a regular file with other hard links**: a rename would cut it from its other names, so
+  the complete temporary file is copied over it in place and then removed: every name sees
+  the new content.  That copy is not atomic (a crash during it leaves a partial file);
+  SIGINT and SIGTERM are held back while it runs.
+- **a symbolic link**: written through to the file it points at (following a chain of
+  links), by the rules above; the link stays a link.  A dangling link creates its target.
+- **a character device, a FIFO, or** ``-`` **(standard output)**: written through: opened
+  and written, never replaced or removed.  A writer that needs a real file (ffmpeg) writes
+  to a temporary file in the system's temporary folder, which is then copied through.
+- **a folder, a block device or a socket**: refused with an :class:`OutputError`.
+
+:func:`check_outputs` applies these rules to every output path of a command *before* the
+command does any work, so a mistyped path costs nothing.  On any exception inside the
+``with`` block (``KeyboardInterrupt`` included) the temporary file is removed and the path
+is left as it was.
+"""
 
 from __future__ import annotations
 
@@ -6,98 +33,302 @@ import contextlib
 import json
 import math
 import os
+import shutil
+import signal
 import stat
 import sys
 import tempfile
-from collections.abc import Iterator
+import threading
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, Literal
 
 from swarmsim.errors import OutputError
 
-__all__ = ["OutputError", "atomic_output", "jsonable", "write_json", "write_text"]
+__all__ = [
+    "OutputError",
+    "OutputTarget",
+    "atomic_output",
+    "check_output_path",
+    "check_outputs",
+    "jsonable",
+    "open_output",
+    "output_file",
+    "write_bytes",
+    "write_json",
+    "write_text",
+]
+
+Kind = Literal["stdout", "stream", "file"]
+
+# Copy chunk for streams and in-place copies.
+_CHUNK = 1 << 20
 
 
-def jsonable(value: Any) -> Any:
-    """Replace non-finite floats by ``None`` (JSON has no Infinity), recursively."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    return value
+@dataclass(frozen=True)
+class OutputTarget:
+    """Where an output path leads, as :func:`check_output_path` found it.
 
-
-def write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` (``"-"``: stdout) atomically.
-
-    Raises
-    ------
-    OutputError
-        The parent folder does not exist or is not writable.
+    Attributes
+    ----------
+    shown : str
+        The path as given (for messages).
+    kind : {"stdout", "stream", "file"}
+        ``"stdout"`` for ``-``; ``"stream"`` for a character device or FIFO (written
+        through); ``"file"`` for a regular file or a new path (replaced atomically).
+    path : Path
+        The file written: the path with every symbolic link resolved (``-``: ``Path("-")``).
     """
-    if str(path) == "-":
-        sys.stdout.write(text)
-        sys.stdout.flush()
-        return
-    p = Path(path)
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise OutputError(f"{p}: folder {parent} does not exist")
-    with atomic_output(p) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+
+    shown: str
+    kind: Kind
+    path: Path
 
 
-@contextlib.contextmanager
-def atomic_output(path: Path, *, fsync: bool = False) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it onto ``path`` when the block ends.
-
-    On any exception (Ctrl-C included) the temporary file is removed and an existing file
-    at ``path`` is left as it was. The file gets the mode a plain write would give it: the
-    mode of the regular file it replaces, else ``0o666`` less the umask.
+def check_output_path(path: str | os.PathLike[str]) -> OutputTarget:
+    """Check that ``path`` can take an output, without touching it.
 
     Parameters
     ----------
-    path : Path
-        The destination.
-    fsync : bool
-        Flush the file's data to disk before the rename, so that a crash leaves either the
-        old file or the complete new one (never an empty one); costs a disk flush.
+    path : str or path-like
+        ``"-"`` means standard output.
+
+    Returns
+    -------
+    OutputTarget
 
     Raises
     ------
     OutputError
-        The folder is not writable (the ``OSError`` is its ``__cause__``).
+        One line naming the path: it is a folder, a block device or a socket, its folder
+        does not exist (or is not a folder), or the folder is not writable.
     """
-    parent = path.parent if str(path.parent) else Path(".")
+    shown = os.fsdecode(path)
+    if shown == "-":
+        return OutputTarget(shown, "stdout", Path("-"))
+    if not shown:
+        raise OutputError("an output path is empty")
+    # realpath follows every link; a dangling one resolves to the file it would create.
+    real = Path(os.path.realpath(shown))
     try:
-        fd, tmp = tempfile.mkstemp(
-            prefix=f".{path.name}.", suffix=".part" + path.suffix, dir=parent
-        )
+        st = os.stat(real)
+    except (FileNotFoundError, NotADirectoryError):
+        st = None  # the folder checks below say what is wrong
     except OSError as exc:
-        raise OutputError(f"{path}: cannot write there ({exc.strerror})") from exc
+        raise OutputError(f"{shown}: cannot use this path ({exc.strerror})") from None
+    if st is not None:
+        mode = st.st_mode
+        if stat.S_ISDIR(mode):
+            raise OutputError(f"{shown}: is a folder; give a file name")
+        if stat.S_ISCHR(mode) or stat.S_ISFIFO(mode):
+            return OutputTarget(shown, "stream", real)
+        if not stat.S_ISREG(mode):
+            what = (
+                "block device"
+                if stat.S_ISBLK(mode)
+                else "socket"
+                if stat.S_ISSOCK(mode)
+                else "special file"
+            )
+            raise OutputError(f"{shown}: is a {what}; swarmsim writes only files and streams")
+    folder = real.parent
+    if not folder.exists():
+        raise OutputError(f"{shown}: folder {_show_folder(shown, folder)} does not exist")
+    if not folder.is_dir():
+        raise OutputError(f"{shown}: {_show_folder(shown, folder)} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"{shown}: folder {_show_folder(shown, folder)} is not writable")
+    return OutputTarget(shown, "file", real)
+
+
+def _show_folder(shown: str, folder: Path) -> str:
+    given = Path(shown).parent
+    return str(given) if os.path.realpath(given) == str(folder) else str(folder)
+
+
+def check_outputs(paths: Iterable[str | os.PathLike[str] | None]) -> tuple[OutputTarget, ...]:
+    """Check every output path of a command before it starts working.
+
+    Parameters
+    ----------
+    paths : iterable of path or None
+        None entries (outputs not asked for) are skipped.
+
+    Returns
+    -------
+    tuple of OutputTarget
+        One per path given.
+
+    Raises
+    ------
+    OutputError
+        A path that cannot take an output (:func:`check_output_path`), or the same file
+        named twice (``-`` and streams may repeat).
+    """
+    targets = tuple(check_output_path(p) for p in paths if p is not None)
+    seen: dict[Path, str] = {}
+    for t in targets:
+        if t.kind != "file":
+            continue
+        if t.path in seen:
+            raise OutputError(f"{t.shown}: the same file as the output {seen[t.path]}")
+        seen[t.path] = t.shown
+    return targets
+
+
+@contextlib.contextmanager
+def output_file(path: str | os.PathLike[str], *, suffix: str | None = None) -> Iterator[Path]:
+    """Yield a temporary path to write an output into; it becomes ``path`` when the block ends.
+
+    For writers that want a file name (ffmpeg, a GIF encoder).  The rules of the module
+    docstring apply: for a regular or new file the temporary file is in the same folder and
+    is renamed onto the path; for a stream or ``-`` it is in the system's temporary folder
+    and is copied through.
+
+    Parameters
+    ----------
+    path : str or path-like
+    suffix : str, optional
+        The temporary file's extension (default: the path's), for writers that pick the
+        format by extension.
+
+    Raises
+    ------
+    OutputError
+        The path cannot take an output, or the folder is not writable (``OSError`` as the
+        ``__cause__``).
+    """
+    target = check_output_path(path)
+    ext = target.path.suffix if suffix is None else suffix
+    if target.kind == "file":
+        folder, prefix = target.path.parent, f".{target.path.name}."
+    else:
+        folder, prefix = Path(tempfile.gettempdir()), ".swarmsim-output."
+    try:
+        fd, name = tempfile.mkstemp(prefix=prefix, suffix=".part" + ext, dir=folder)
+    except OSError as exc:
+        raise OutputError(f"{target.shown}: cannot write there ({exc.strerror})") from exc
     os.close(fd)
-    tmp_path = Path(tmp)
+    tmp = Path(name)
     try:
-        yield tmp_path
-        if fsync:
-            _fsync(tmp_path)
-        # mkstemp makes the file private (0600); a plain write would not.
-        os.chmod(tmp_path, _plain_write_mode(path))
-        os.replace(tmp_path, path)
-    except BaseException:
-        tmp_path.unlink(missing_ok=True)
-        raise
+        yield tmp
+        _commit(tmp, target)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
-def _plain_write_mode(path: Path) -> int:
-    """The permission bits ``open(path, "w")`` would leave ``path`` with."""
+@contextlib.contextmanager
+def open_output(
+    path: str | os.PathLike[str], mode: Literal["w", "wb"] = "w", *, newline: str | None = None
+) -> Iterator[IO[Any]]:
+    """Yield an open file whose content becomes ``path`` when the block ends.
+
+    Parameters
+    ----------
+    path : str or path-like
+        ``"-"``: standard output (not closed).
+    mode : {"w", "wb"}
+        Text (UTF-8) or binary.
+    newline : str, optional
+        As :func:`open`'s (text mode).
+
+    Raises
+    ------
+    OutputError
+        As :func:`output_file`.
+    """
+    target = check_output_path(path)
+    if target.kind == "stdout":
+        if mode == "wb":
+            out = getattr(sys.stdout, "buffer", None)
+            if out is None:
+                raise OutputError("-: standard output takes no binary data here")
+            yield out
+            out.flush()
+        else:
+            yield sys.stdout
+            sys.stdout.flush()
+        return
+    if target.kind == "stream":
+        # Written through: the content goes out as it is made.
+        try:
+            fh = open(
+                target.path, mode, encoding=None if mode == "wb" else "utf-8", newline=newline
+            )
+        except OSError as exc:
+            raise OutputError(f"{target.shown}: cannot open ({exc.strerror})") from exc
+        with fh:
+            yield fh
+        return
+    with output_file(target.shown) as tmp:
+        with open(tmp, mode, encoding=None if mode == "wb" else "utf-8", newline=newline) as fh:
+            yield fh
+
+
+def _commit(tmp: Path, target: OutputTarget) -> None:
+    """Make the complete temporary file ``tmp`` the content of ``target``."""
+    if target.kind != "file":
+        _copy_through(tmp, target)
+        return
+    _fsync(tmp)
     try:
-        st = os.stat(path)
-    except OSError:
-        return 0o666 & ~_umask()
-    return stat.S_IMODE(st.st_mode) & 0o777 if stat.S_ISREG(st.st_mode) else 0o666 & ~_umask()
+        st: os.stat_result | None = os.stat(target.path)
+    except FileNotFoundError:
+        st = None
+    with _signals_held():
+        if st is not None and stat.S_ISREG(st.st_mode) and st.st_nlink > 1:
+            _copy_in_place(tmp, target)
+            return
+        os.chmod(tmp, stat.S_IMODE(st.st_mode) if st is not None else 0o666 & ~_umask())
+        if st is not None:
+            with contextlib.suppress(OSError):  # only root may give a file away
+                os.chown(tmp, st.st_uid, st.st_gid)
+        try:
+            os.replace(tmp, target.path)
+        except OSError as exc:
+            raise OutputError(f"{target.shown}: cannot write there ({exc.strerror})") from exc
+
+
+def _copy_in_place(tmp: Path, target: OutputTarget) -> None:
+    try:
+        with open(tmp, "rb") as src, open(target.path, "r+b") as dst:
+            dst.truncate(0)
+            shutil.copyfileobj(src, dst, _CHUNK)
+            dst.flush()
+            os.fsync(dst.fileno())
+    except OSError as exc:
+        raise OutputError(f"{target.shown}: cannot write there ({exc.strerror})") from exc
+
+
+def _copy_through(tmp: Path, target: OutputTarget) -> None:
+    try:
+        with open(tmp, "rb") as src:
+            if target.kind == "stdout":
+                out = getattr(sys.stdout, "buffer", None)
+                if out is None:
+                    raise OutputError("-: standard output takes no binary data here")
+                shutil.copyfileobj(src, out, _CHUNK)
+                out.flush()
+                return
+            with open(target.path, "wb") as dst:
+                shutil.copyfileobj(src, dst, _CHUNK)
+    except OSError as exc:
+        raise OutputError(f"{target.shown}: cannot write ({exc.strerror})") from exc
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back while a file is put in place (delivered afterwards)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _fsync(path: Path) -> None:
@@ -114,6 +345,51 @@ def _umask() -> int:
     return mask
 
 
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike[str], *, fsync: bool = True) -> Iterator[Path]:
+    """The same as :func:`output_file` (kept for callers written against the old name).
+
+    ``fsync`` is ignored: the data always reach the disk before the rename.
+    """
+    with output_file(path) as tmp:
+        yield tmp
+
+
+def jsonable(value: Any) -> Any:
+    """Replace non-finite floats by ``None`` (JSON has no Infinity), recursively."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    return value
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` by the module's rules (``"-"``: stdout).
+
+    Raises
+    ------
+    OutputError
+        The path cannot take an output.
+    """
+    with open_output(path, "w") as fh:
+        fh.write(text)
+
+
+def write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` by the module's rules (``"-"``: stdout).
+
+    Raises
+    ------
+    OutputError
+        The path cannot take an output.
+    """
+    with open_output(path, "wb") as fh:
+        fh.write(data)
+
+
 def write_json(path: str | os.PathLike[str], data: Any) -> None:
-    """Write ``data`` as JSON (non-finite floats as ``null``) atomically; ``"-"``: stdout."""
+    """Write ``data`` as JSON (non-finite floats as ``null``) by the module's rules."""
     write_text(path, json.dumps(jsonable(data), indent=1, allow_nan=False) + "\n")

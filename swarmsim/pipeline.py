@@ -47,9 +47,11 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from swarmsim.errors import ScheduleError, SwarmsimError
+from swarmsim.errors import PlannerError, ScenarioError, ScheduleError, SwarmsimError
 from swarmsim.instance import Instance
+from swarmsim.metrics import METRICS
 from swarmsim.planners import plan
+from swarmsim.planners.registry import check_options, planner_spec
 from swarmsim.report import Report, build_report
 from swarmsim.scenario import Scenario, load_scenario
 from swarmsim.schedule import Schedule, verify
@@ -148,22 +150,28 @@ class RunResult:
 
 @dataclass(frozen=True, eq=False)
 class Comparison:
-    """One planner's row of :func:`compare_planners`: its plan, or why it refused."""
+    """One planner's row of :func:`compare_planners`: its plan, or why it refused.
+
+    Attributes
+    ----------
+    choice : PlannerChoice
+    schedule : Schedule or None
+        None if refused.
+    refused : str or None
+        The refusal's message.
+    lower_bound : float or None
+        The comparison's one lower bound (the same in every row, see
+        :func:`compare_planners`); None when no planner planned.
+    """
 
     choice: PlannerChoice
     schedule: Schedule | None
     refused: str | None = None
-
-    @property
-    def lower_bound(self) -> float | None:
-        """The best lower bound on the makespan (None if refused)."""
-        if self.schedule is None:
-            return None
-        return float(self.schedule.info["lower_bounds"]["best"])
+    lower_bound: float | None = None
 
     @property
     def ratio(self) -> float | None:
-        """Makespan / lower bound (None if refused or the bound is 0)."""
+        """Makespan / the comparison's lower bound (None if refused or the bound is 0)."""
         lb = self.lower_bound
         if self.schedule is None or not lb:
             return None
@@ -210,15 +218,46 @@ def choose_planner(
     Returns
     -------
     PlannerChoice
-        Not yet checked against the registry: :func:`swarmsim.plan` refuses unknown
-        planners, metrics and options with a :class:`~swarmsim.errors.PlannerError`.
+        The explicit choices are not yet checked against the registry:
+        :func:`swarmsim.plan` refuses unknown planners, metrics and options with a
+        :class:`~swarmsim.errors.PlannerError`.  An empty planner name is not the
+        default: it is refused there too.
+
+    Raises
+    ------
+    ScenarioError
+        The ``[planner]`` table names an unknown planner (``planner.method``) or metric
+        (``planner.metric``), or gives its planner an unknown option or a bad value
+        (``planner.<option>``); the message names the scenario file.
     """
     table = dict(scenario.planner)
     t_method, t_metric = table.pop("method", None), table.pop("metric", None)
-    method = planner or t_method or DEFAULT_PLANNER
-    met = metric or t_metric or DEFAULT_METRIC
+    _check_table(scenario, t_method, t_metric, table)
+    method = planner if planner is not None else (t_method or DEFAULT_PLANNER)
+    met = metric if metric is not None else (t_metric or DEFAULT_METRIC)
     own = table if t_method in (None, method) else {}
     return PlannerChoice(method, met, {**own, **(options or {})})
+
+
+def _check_table(scenario: Scenario, method: Any, metric: Any, options: Mapping[str, Any]) -> None:
+    """Refuse a bad ``[planner]`` table, naming the file and the field."""
+    path = scenario.path or scenario.name
+    if method is not None:
+        try:
+            planner_spec(method)
+        except PlannerError as exc:
+            raise ScenarioError(str(exc), path=path, field="planner.method") from None
+    if metric is not None and metric not in METRICS:
+        raise ScenarioError(
+            f"unknown metric {metric!r} (valid: {', '.join(METRICS)})",
+            path=path,
+            field="planner.metric",
+        )
+    for key, value in options.items():
+        try:
+            check_options(method or DEFAULT_PLANNER, {key: value})
+        except PlannerError as exc:
+            raise ScenarioError(str(exc), path=path, field=f"planner.{key}") from None
 
 
 def _plan(scenario: Scenario, choice: PlannerChoice, radius: SimulationRadius | None) -> PlannedRun:
@@ -359,24 +398,35 @@ def compare_planners(
     -------
     tuple of Comparison
         One per planner: its verified schedule, or the message of the
-        :class:`~swarmsim.errors.SwarmsimError` with which it refused the instance.
+        :class:`~swarmsim.errors.SwarmsimError` with which it refused the instance.  Every
+        row carries the same ``lower_bound``: the largest bound that holds for every
+        schedule compared.  Each schedule's own bound (``info["lower_bounds"]``) depends
+        on its robots: the doubling bound uses the smallest spacing between them, and
+        Steiner robots can stand closer than the scenario's robots do, so a planner with
+        Steiner robots gets a smaller one.  The shared bound is the smallest of them (the
+        farthest-sleeper bound, the same for all, or the doubling bound at the closest
+        spacing of any schedule), so one number compares all the rows.
 
     Raises
     ------
+    ScenarioError
+        A bad ``[planner]`` table (:func:`choose_planner`).
     ScheduleError
         A planner's schedule fails verification (a bug, not a refusal).
     """
     sc = _scenario(scenario)
-    rows = []
+    planned: list[tuple[PlannerChoice, Schedule | None, str | None]] = []
     for name in planners:
         choice = choose_planner(sc, name, metric, (options or {}).get(name))
         try:
-            planned = _plan(sc, choice, None)
+            run = _plan(sc, choice, None)
         except ScheduleError:
             raise
         except SwarmsimError as exc:
-            rows.append(Comparison(choice, None, str(exc)))
+            planned.append((choice, None, str(exc)))
             continue
-        verify(planned.schedule, planned.instance)
-        rows.append(Comparison(choice, planned.schedule))
-    return tuple(rows)
+        verify(run.schedule, run.instance)
+        planned.append((choice, run.schedule, None))
+    bounds = [float(s.info["lower_bounds"]["best"]) for _, s, _ in planned if s is not None]
+    shared = min(bounds) if bounds else None
+    return tuple(Comparison(c, s, why, shared) for c, s, why in planned)

@@ -204,7 +204,9 @@ def test_too_many_sleepers_is_a_clear_error() -> None:
 @pytest.mark.parametrize("bad", [-1, 21, 2.5, True, "14"])
 def test_bad_max_sleepers(bad: object) -> None:
     inst = random_instance(2, n=4, holes=1)
-    with pytest.raises(swarmsim.PlannerError, match="max_sleepers must be"):
+    with pytest.raises(
+        swarmsim.PlannerError, match=r"max_sleepers: expected an integer in 0\.\.20\b"
+    ):
         swarmsim.plan(inst, method="exact", max_sleepers=bad)
 
 

@@ -50,26 +50,32 @@ def test_grid_size_rules() -> None:
 @pytest.mark.parametrize("eps", [0, -0.5, math.nan, math.inf, "0.5", True, None])
 def test_bad_eps_is_a_clear_error(eps: object) -> None:
     inst = random_instance(1, n=5)
-    with pytest.raises(swarmsim.PlannerError, match="ptas option eps must be a number > 0"):
+    with pytest.raises(
+        swarmsim.PlannerError, match="ptas' option eps: expected a finite number > 0"
+    ):
         swarmsim.plan(inst, method="ptas", eps=eps)
 
 
 @pytest.mark.parametrize("grid", [0, -3, 2.5, True, "4"])
 def test_bad_grid_is_a_clear_error(grid: object) -> None:
     inst = random_instance(1, n=5)
-    with pytest.raises(swarmsim.PlannerError, match="ptas option grid must be an integer >= 1"):
+    with pytest.raises(
+        swarmsim.PlannerError, match="ptas' option grid: expected an integer >= 1 or none"
+    ):
         swarmsim.plan(inst, method="ptas", grid=grid)
 
 
 def test_other_bad_options() -> None:
     inst = random_instance(1, n=5)
-    with pytest.raises(swarmsim.PlannerError, match="pixel_start must be one of handoff"):
+    with pytest.raises(swarmsim.PlannerError, match="pixel_start: expected one of handoff"):
         swarmsim.plan(inst, method="ptas", pixel_start="first")
-    with pytest.raises(swarmsim.PlannerError, match="unknown spanner kind 'yao'"):
+    with pytest.raises(
+        swarmsim.PlannerError, match="spanner: expected one of vrw, theta6, half_theta6, got 'yao'"
+    ):
         swarmsim.plan(inst, method="ptas", spanner="yao")
-    with pytest.raises(swarmsim.PlannerError, match="max_exact must be between 0 and 20"):
+    with pytest.raises(swarmsim.PlannerError, match=r"max_exact: expected an integer in 0\.\.20"):
         swarmsim.plan(inst, method="ptas", max_exact=30)
-    with pytest.raises(swarmsim.PlannerError, match="return_home must be true or false"):
+    with pytest.raises(swarmsim.PlannerError, match="return_home: expected true or false"):
         swarmsim.plan(inst, method="ptas", return_home="yes")
 
 

@@ -71,6 +71,7 @@ from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
 from swarmsim.metrics import Metric, make_metric
 from swarmsim.planners.exact import optimal_awakening_tree, tree_routes
+from swarmsim.planners.options import Option, integer, number
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Schedule
 
@@ -434,13 +435,13 @@ class _Search:
 @register(
     "best",
     options={
-        "time_limit": 30.0,
-        "max_iterations": None,
-        "seed": 0,
-        "exact_start": 12,
-        "exact_size": 10,
-        "temperature": 0.0,
-        "patience": 200,
+        "time_limit": Option(30.0, number(0.0, nullable=True)),
+        "max_iterations": Option(None, integer(0, nullable=True)),
+        "seed": Option(0, integer(0)),
+        "exact_start": Option(12, integer(0, 16)),
+        "exact_size": Option(10, integer(0, 16)),
+        "temperature": Option(0.0, number(0.0)),
+        "patience": Option(200, integer(1)),
     },
     metrics=("geodesic",),
 )
@@ -490,7 +491,7 @@ def best(
         Visibility metric, bad options, or an unreachable sleeper.
     """
     _check_options(
-        metric, time_limit, max_iterations, exact_start, exact_size, temperature, patience
+        metric, time_limit, max_iterations, seed, exact_start, exact_size, temperature, patience
     )
     t_start = time.perf_counter()
     awake = list(instance.awake)
@@ -540,6 +541,7 @@ def _check_options(
     metric: str,
     time_limit: Any,
     max_iterations: Any,
+    seed: Any,
     exact_start: Any,
     exact_size: Any,
     temperature: Any,
@@ -551,7 +553,12 @@ def _check_options(
             f"planner 'best' does not support metric {metric!r}: its tree model assumes the "
             "waker stands at the robot it woke, which a sight wake does not give"
         )
-    if time_limit is not None and not (isinstance(time_limit, (int, float)) and time_limit >= 0):
+    if time_limit is not None and not (
+        isinstance(time_limit, (int, float))
+        and not isinstance(time_limit, bool)
+        and math.isfinite(time_limit)
+        and time_limit >= 0
+    ):
         raise PlannerError(f"best option time_limit must be >= 0 or None, got {time_limit!r}")
     if max_iterations is not None and (
         isinstance(max_iterations, bool)
@@ -563,11 +570,18 @@ def _check_options(
         )
     if time_limit is None and max_iterations is None:
         raise PlannerError("best: set time_limit or max_iterations (the search is anytime)")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise PlannerError(f"best option seed must be an integer >= 0, got {seed!r}")
     for name, val in (("exact_start", exact_start), ("exact_size", exact_size)):
         if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or not 0 <= val <= 16:
             raise PlannerError(f"best option {name} must be an integer in 0..16, got {val!r}")
-    if not isinstance(temperature, (int, float)) or temperature < 0:
-        raise PlannerError(f"best option temperature must be >= 0, got {temperature!r}")
+    if (
+        isinstance(temperature, bool)
+        or not isinstance(temperature, (int, float))
+        or not math.isfinite(temperature)
+        or temperature < 0
+    ):
+        raise PlannerError(f"best option temperature must be finite and >= 0, got {temperature!r}")
     if isinstance(patience, bool) or not isinstance(patience, (int, np.integer)) or patience < 1:
         raise PlannerError(f"best option patience must be an integer >= 1, got {patience!r}")
 

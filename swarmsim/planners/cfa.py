@@ -32,11 +32,12 @@ from scipy.sparse.csgraph import connected_components
 
 from swarmsim.errors import PlannerError
 from swarmsim.geometry.domain import Domain
-from swarmsim.geometry.spanner import Spanner, build_spanner
+from swarmsim.geometry.spanner import SPANNER_KINDS, Spanner, build_spanner
 from swarmsim.instance import Instance
 from swarmsim.metrics import Metric, make_metric
+from swarmsim.planners.options import Option, boolean, choice
 from swarmsim.planners.registry import register
-from swarmsim.planners.steiner import steiner_robots
+from swarmsim.planners.steiner import STEINER_SETS, steiner_robots
 from swarmsim.schedule import Leg, Route, Schedule
 
 __all__ = ["CfaSpanner", "EdgeLegs", "cfa", "cfa_routes", "cfa_spanner", "schedule_spanner"]
@@ -101,7 +102,11 @@ def schedule_spanner(instance: Instance, schedule: Schedule) -> CfaSpanner | Non
 
 @register(
     "cfa",
-    options={"spanner": "vrw", "steiner": "paper", "return_home": True},
+    options={
+        "spanner": Option("vrw", choice(*SPANNER_KINDS)),
+        "steiner": Option("paper", choice(*STEINER_SETS)),
+        "return_home": Option(True, boolean()),
+    },
 )
 def cfa(
     instance: Instance,

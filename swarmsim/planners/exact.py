@@ -69,6 +69,7 @@ from numpy.typing import NDArray
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
 from swarmsim.metrics import Metric, make_metric
+from swarmsim.planners.options import Option, integer
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Leg, Route, Schedule
 
@@ -353,7 +354,11 @@ def _check_limit(name: str, value: object) -> int:
     return int(value)
 
 
-@register("exact", options={"max_sleepers": MAX_SLEEPERS}, metrics=("geodesic",))
+@register(
+    "exact",
+    options={"max_sleepers": Option(MAX_SLEEPERS, integer(0, HARD_LIMIT))},
+    metrics=("geodesic",),
+)
 def exact(
     instance: Instance, metric: str = "geodesic", max_sleepers: int = MAX_SLEEPERS
 ) -> Schedule:

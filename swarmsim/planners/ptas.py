@@ -86,6 +86,7 @@ from swarmsim.instance import Instance
 from swarmsim.metrics import Metric, make_metric
 from swarmsim.planners.cfa import EdgeLegs, cfa_routes
 from swarmsim.planners.exact import HARD_LIMIT, MAX_SLEEPERS, _dp, _tree
+from swarmsim.planners.options import Option, boolean, choice, integer, number
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Leg, Route, Schedule
 
@@ -204,12 +205,12 @@ def pixelate(domain: Domain, points: NDArray[np.float64], m: int) -> Pixels:
 @register(
     "ptas",
     options={
-        "eps": 0.5,
-        "grid": None,
-        "max_exact": MAX_SLEEPERS,
-        "spanner": "vrw",
-        "return_home": True,
-        "pixel_start": "handoff",
+        "eps": Option(0.5, number(0.0, exclusive_minimum=True)),
+        "grid": Option(None, integer(1, nullable=True)),
+        "max_exact": Option(MAX_SLEEPERS, integer(0, HARD_LIMIT)),
+        "spanner": Option("vrw", choice(*SPANNER_KINDS)),
+        "return_home": Option(True, boolean()),
+        "pixel_start": Option("handoff", choice(*PIXEL_STARTS)),
     },
 )
 def ptas(

@@ -1,8 +1,11 @@
 """Planners chosen by name: ``plan(instance, method="cfa", metric="geodesic", **options)``.
 
 Each planner module registers a function ``fn(instance, metric, **options) -> Schedule``
-with its option defaults; :func:`plan` checks the method, metric and option names, runs
-the planner, and records the planning time and the lower bounds in ``schedule.info``.
+with its options, each an :class:`~swarmsim.planners.options.Option` (a default and a
+type); :func:`plan` checks the method, the metric, and every option's name and value
+(:func:`check_options`), runs the planner, and records the planning time and the lower
+bounds in ``schedule.info``.  :func:`parse_options` reads ``KEY=VALUE`` text by each
+option's type (the command line's ``-O``).
 """
 
 from __future__ import annotations
@@ -10,7 +13,7 @@ from __future__ import annotations
 import difflib
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
@@ -18,9 +21,19 @@ from typing import Any
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
 from swarmsim.metrics import METRICS
+from swarmsim.planners.options import Option, OptionType
 from swarmsim.schedule import Schedule
 
-__all__ = ["PLANNERS", "PlannerSpec", "plan", "planner_names", "register"]
+__all__ = [
+    "PLANNERS",
+    "PlannerSpec",
+    "check_options",
+    "parse_options",
+    "plan",
+    "planner_names",
+    "planner_spec",
+    "register",
+]
 
 log = logging.getLogger(__name__)
 
@@ -29,27 +42,43 @@ PlannerFn = Callable[..., Schedule]
 
 @dataclass(frozen=True)
 class PlannerSpec:
-    """A registered planner: its function, option defaults and supported metrics."""
+    """A registered planner: its function, options and supported metrics.
+
+    Attributes
+    ----------
+    options : Mapping[str, Any]
+        Option defaults by name.
+    types : Mapping[str, OptionType]
+        Option types by name (the same keys).
+    """
 
     name: str
     fn: PlannerFn
     options: MappingProxyType[str, Any]
     metrics: tuple[str, ...]
     summary: str
+    types: MappingProxyType[str, OptionType]
 
 
+# The registry itself: filled once by the planner modules' @register at import.
 PLANNERS: dict[str, PlannerSpec] = {}
 
 
 def register(
-    name: str, *, options: dict[str, Any] | None = None, metrics: tuple[str, ...] = METRICS
+    name: str, *, options: dict[str, Option] | None = None, metrics: tuple[str, ...] = METRICS
 ) -> Callable[[PlannerFn], PlannerFn]:
-    """Decorator: register ``fn`` as planner ``name`` with the given option defaults."""
+    """Decorator: register ``fn`` as planner ``name`` with the given options."""
 
     def deco(fn: PlannerFn) -> PlannerFn:
         doc = (fn.__doc__ or "").strip().splitlines()
+        opts = dict(options or {})
         PLANNERS[name] = PlannerSpec(
-            name, fn, MappingProxyType(dict(options or {})), metrics, doc[0] if doc else ""
+            name,
+            fn,
+            MappingProxyType({k: o.default for k, o in opts.items()}),
+            metrics,
+            doc[0] if doc else "",
+            MappingProxyType({k: o.type for k, o in opts.items()}),
         )
         return fn
 
@@ -72,6 +101,92 @@ def planner_names() -> list[str]:
     """Names of the registered planners."""
     _load_all()
     return sorted(PLANNERS)
+
+
+def planner_spec(method: Any) -> PlannerSpec:
+    """The registered planner called ``method``.
+
+    Raises
+    ------
+    PlannerError
+        An empty or unknown name (the nearest valid one suggested).
+    """
+    _load_all()
+    valid = ", ".join(sorted(PLANNERS))
+    if not isinstance(method, str):
+        raise PlannerError(f"a planner name must be text, got {method!r} (valid: {valid})")
+    if not method.strip():
+        raise PlannerError(f"the planner name is empty (valid: {valid})")
+    if method not in PLANNERS:
+        near = difflib.get_close_matches(method, PLANNERS, n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        raise PlannerError(f"unknown planner {method!r}{hint} (valid: {valid})")
+    return PLANNERS[method]
+
+
+def _option_type(spec: PlannerSpec, key: str) -> OptionType:
+    if key not in spec.types:
+        near = difflib.get_close_matches(key, list(spec.types), n=1)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        valid = ", ".join(sorted(spec.types)) or "none"
+        raise PlannerError(f"planner {spec.name!r} has no option {key!r}{hint} (valid: {valid})")
+    return spec.types[key]
+
+
+def check_options(method: str, options: Mapping[str, Any]) -> dict[str, Any]:
+    """``options`` checked against planner ``method``'s names and types.
+
+    Returns
+    -------
+    dict
+        The options as given (valid values are not rewritten).
+
+    Raises
+    ------
+    PlannerError
+        An unknown planner or option (the nearest valid name suggested), or a value that
+        is not of the option's type and range, in one line naming the option.
+    """
+    spec = planner_spec(method)
+    out: dict[str, Any] = {}
+    for key, value in options.items():
+        kind = _option_type(spec, key)
+        try:
+            out[key] = kind.check(value)
+        except ValueError:
+            raise PlannerError(
+                f"planner {method!r} option {key}: expected {kind.expected}, got {_show(value)}"
+            ) from None
+    return out
+
+
+def parse_options(method: str, texts: Mapping[str, str]) -> dict[str, Any]:
+    """Read ``KEY=VALUE`` text options by planner ``method``'s option types, and check them.
+
+    ``steiner=none`` stays the text ``"none"`` (a Steiner set); ``max_iterations=none``
+    is ``None`` (an option that may be None); ``seed=1.5`` is refused.
+
+    Raises
+    ------
+    PlannerError
+        As :func:`check_options`, or text the option's type cannot read.
+    """
+    spec = planner_spec(method)
+    values: dict[str, Any] = {}
+    for key, text in texts.items():
+        kind = _option_type(spec, key)
+        try:
+            values[key] = kind.parse(text)
+        except ValueError:
+            raise PlannerError(
+                f"planner {method!r} option {key}: expected {kind.expected}, got {text!r}"
+            ) from None
+    return check_options(method, values)
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def plan(
@@ -97,16 +212,10 @@ def plan(
     Raises
     ------
     PlannerError
-        Unknown method, metric or option, or a metric the planner does not support.
+        Unknown method, metric or option, a bad option value (:func:`check_options`), or
+        a metric the planner does not support.
     """
-    _load_all()
-    if method not in PLANNERS:
-        near = difflib.get_close_matches(method, PLANNERS, n=1)
-        hint = f"; did you mean {near[0]!r}?" if near else ""
-        raise PlannerError(
-            f"unknown planner {method!r}{hint} (valid: {', '.join(sorted(PLANNERS))})"
-        )
-    spec = PLANNERS[method]
+    spec = planner_spec(method)
     if metric not in METRICS:
         raise PlannerError(f"unknown metric {metric!r} (valid: {', '.join(METRICS)})")
     if metric not in spec.metrics:
@@ -114,11 +223,7 @@ def plan(
             f"planner {method!r} does not support metric {metric!r} "
             f"(it supports: {', '.join(spec.metrics)})"
         )
-    unknown = sorted(set(options) - set(spec.options))
-    if unknown:
-        valid = ", ".join(sorted(spec.options)) or "none"
-        raise PlannerError(f"planner {method!r} has no option {unknown[0]!r} (valid: {valid})")
-    opts = {**spec.options, **options}
+    opts = {**spec.options, **check_options(method, options)}
     t0 = time.perf_counter()
     sched = spec.fn(instance, metric=metric, **opts)
     elapsed = time.perf_counter() - t0

@@ -1,4 +1,4 @@
-"""Output files of the renderers: checked before any work, written atomically."""
+"""Output files of the renderers: checked before any work, written by :mod:`swarmsim.io`."""
 
 from __future__ import annotations
 
@@ -7,20 +7,21 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from swarmsim.errors import RenderError
-from swarmsim.io import OutputError, atomic_output
+from swarmsim.io import OutputError, check_output_path, write_bytes
 
-__all__ = ["check_output", "write_bytes"]
+__all__ = ["OutputError", "check_output", "write_bytes"]
 
 
 def check_output(path: str | os.PathLike[str], extensions: Sequence[str]) -> Path:
-    """The output path, checked before any work: a known extension, an existing folder.
+    """The output path, checked before any work: a known extension, a place to write.
 
     Raises
     ------
     RenderError
         The extension is not one of ``extensions``.
     OutputError
-        The folder does not exist, or the path is a folder.
+        The path cannot take an output (:func:`swarmsim.io.check_output_path`: a folder, a
+        missing or unwritable folder...).
     """
     p = Path(path)
     ext = p.suffix.lower()
@@ -28,21 +29,5 @@ def check_output(path: str | os.PathLike[str], extensions: Sequence[str]) -> Pat
         known = ", ".join(extensions)
         shown = ext or "no extension"
         raise RenderError(f"{p}: unknown output type ({shown}); use one of {known}")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise OutputError(f"{p}: folder {parent} does not exist")
-    if p.is_dir():
-        raise OutputError(f"{p}: is a folder")
+    check_output_path(p)
     return p
-
-
-def write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (see :func:`swarmsim.io.atomic_output`).
-
-    Raises
-    ------
-    OutputError
-        The folder is not writable.
-    """
-    with atomic_output(path) as tmp:
-        tmp.write_bytes(data)

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from PIL import GifImagePlugin, Image
 
 from swarmsim.errors import RenderError
-from swarmsim.io import OutputError, atomic_output
+from swarmsim.io import OutputError, output_file
 from swarmsim.render.frames import FrameRenderer, check_recording
 from swarmsim.render.options import parse_size, positive
 from swarmsim.render.outputs import check_output
@@ -233,7 +233,7 @@ def _encode(
     """
     bar = _progress(len(ts), progress, out.name)
     try:
-        with atomic_output(out) as tmp:
+        with output_file(out) as tmp:
             frames = renderer.frames(ts)
             if out.suffix.lower() == ".mp4":
                 written = _write_mp4(tmp, frames, size, fps, round(hold * fps), bar)
@@ -332,14 +332,36 @@ def _write_mp4(
             send(last)
             n += 1
     except BaseException:
-        with contextlib.suppress(Exception):
-            writer.close()
+        _kill_encoder(writer)
         raise
     try:
         writer.close()
     except (OSError, RuntimeError) as exc:
         raise OutputError(f"{tmp}: ffmpeg failed: {exc}") from None
     return n
+
+
+class _EncoderAborted(BaseException):
+    """Thrown into imageio-ffmpeg's writer: a BaseException makes it kill ffmpeg at once
+    (an Exception or a plain close would let ffmpeg finish the file first)."""
+
+
+def _kill_encoder(writer: Any) -> None:
+    """End the ffmpeg process behind ``writer`` now and reap it, so none outlives the run.
+
+    The writer generator holds the process as its local ``p``; it is read before the
+    generator is closed so that the process can be waited for after the kill (a killed
+    ffmpeg must be gone before the caller removes its half-written file).
+    """
+    frame = getattr(writer, "gi_frame", None)
+    proc = frame.f_locals.get("p") if frame is not None else None
+    with contextlib.suppress(BaseException):
+        writer.throw(_EncoderAborted())
+    if proc is not None and hasattr(proc, "wait"):
+        with contextlib.suppress(Exception):
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait(timeout=10)
 
 
 # -- GIF --------------------------------------------------------------------------------

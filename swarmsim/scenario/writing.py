@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swarmsim.errors import ScenarioError
-from swarmsim.io import OutputError, atomic_output
+from swarmsim.io import OutputError, open_output
 from swarmsim.scenario.model import SETTINGS_TABLES, Scenario
 
 __all__ = ["save_scenario", "scenario_to_toml"]
@@ -150,7 +150,7 @@ def scenario_to_toml(scenario: Scenario) -> str:
 
 
 def save_scenario(scenario: Scenario, path: str | os.PathLike[str]) -> None:
-    """Write a scenario file atomically (see :func:`swarmsim.io.atomic_output`).
+    """Write a scenario file by :mod:`swarmsim.io`'s rules (atomically for a regular file).
 
     The data reach the disk before the rename (fsync); an existing file keeps its mode.
 
@@ -169,16 +169,16 @@ def save_scenario(scenario: Scenario, path: str | os.PathLike[str]) -> None:
     target = Path(os.fsdecode(path))
     text = scenario_to_toml(scenario)
     folder = target.parent
-    if not folder.is_dir():
+    if str(target) != "-" and not folder.is_dir():
         raise ScenarioError(f"folder {str(folder)!r} does not exist", path=str(target))
     try:
-        # fsync: a crash right after the rename must not leave an empty scenario file.
-        with atomic_output(target, fsync=True) as tmp:
-            with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
-                fh.write(text)
+        # open_output fsyncs before the rename: a crash right after it must not leave an
+        # empty scenario file.
+        with open_output(target, "w", newline="\n") as fh:
+            fh.write(text)
     except OutputError as exc:
         cause = exc.__cause__
-        reason = getattr(cause, "strerror", None) or cause or exc
+        reason = getattr(cause, "strerror", None) or str(exc).removeprefix(f"{target}: ")
         raise ScenarioError(f"cannot write the file: {reason}", path=str(target)) from None
     except OSError as exc:
         raise ScenarioError(

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from swarmsim.errors import RecordingError, ScheduleError, SwarmsimError
 from swarmsim.geometry.domain import Domain
-from swarmsim.io import atomic_output
+from swarmsim.io import OutputError, open_output
 from swarmsim.schedule import Schedule
 from swarmsim.simulation.settings import TRIGGERS, RunSettings
 from swarmsim.simulation.stats import RunStats
@@ -205,20 +205,17 @@ class Recording:
 
     # -- files ---------------------------------------------------------------------------
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the recording to ``path`` (``.npz``) atomically.
+        """Write the recording to ``path`` (``.npz``) by :mod:`swarmsim.io`'s rules.
 
-        The file is written under a temporary name in the same folder, then renamed, so
-        that a reader never sees half a file.
+        A regular file is written under a temporary name in the same folder, then renamed,
+        so that a reader never sees half a file; a FIFO or device is written through.
 
         Raises
         ------
         RecordingError
-            The folder does not exist or is not writable.
+            The path cannot take an output (a folder, a missing folder...).
         """
         p = Path(path)
-        parent = p.parent if str(p.parent) else Path(".")
-        if not parent.is_dir():
-            raise RecordingError(f"{p}: folder {parent} does not exist")
         holes = list(self.domain.holes)
         arrays: dict[str, NDArray[Any]] = {
             "format": np.array(FORMAT),
@@ -235,8 +232,11 @@ class Recording:
             "settings": np.array(_dumps(self.settings.to_dict())),
             "stats": np.array(_dumps(self.stats.to_dict() if self.stats is not None else {})),
         }
-        with atomic_output(p) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, allow_pickle=False, **arrays)
+        try:
+            with open_output(p, "wb") as fh:
+                np.savez(fh, allow_pickle=False, **arrays)
+        except OutputError as exc:
+            raise RecordingError(str(exc)) from None
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Recording:
