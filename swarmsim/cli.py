@@ -67,10 +67,17 @@ def _distances_args(p: argparse.ArgumentParser) -> None:
 
 @command("distances", "exact distance matrix of a scenario's robots", _distances_args)
 def _distances(args: argparse.Namespace) -> int:
+    from swarmsim.metrics import require_dense_matrix
     from swarmsim.scenario import load_scenario
 
     check_outputs([args.json])
     sc = load_scenario(args.scenario)
+    require_dense_matrix(
+        sc.instance.n_robots,
+        "`distances`",
+        "ask for fewer robots, or plan with `swarmsim plan --planner cfa`, which needs no "
+        "dense matrix",
+    )
     D = distance_matrix(sc.instance, metric=args.metric)
     if args.json:
         _write_distances(args.json, args.metric, D)

@@ -112,12 +112,17 @@ def require(nbytes: float, what: str, instead: str) -> None:
     Raises
     ------
     MemoryBudgetError
-        ``"<what> needs 74.5 GiB (budget 11.5 GiB, SWARMSIM_MEMORY): <instead>"``, or a
-        bad ``SWARMSIM_MEMORY``.
+        ``"<what> needs 74.5 GiB (memory budget 11.5 GiB, ...): <instead>"``, or a bad
+        ``SWARMSIM_MEMORY``.
     """
     limit = budget()
     if nbytes > limit:
+        source = (
+            f"from {ENV}"
+            if os.environ.get(ENV, "").strip()
+            else f"half of this machine's RAM; {ENV} changes it"
+        )
         raise MemoryBudgetError(
             f"{what} needs {format_bytes(nbytes)} (memory budget {format_bytes(limit)}, "
-            f"set by {ENV}): {instead}"
+            f"{source}): {instead}"
         )

@@ -25,6 +25,7 @@ from swarmsim.errors import InvalidInstanceError
 from swarmsim.geometry.domain import Domain, FreeSpace
 from swarmsim.geometry.geodesic import GeodesicOracle
 from swarmsim.instance import Instance
+from swarmsim.memory import dense_matrix_bytes, require
 
 __all__ = [
     "METRICS",
@@ -34,6 +35,7 @@ __all__ = [
     "SightMetric",
     "distance_matrix",
     "make_metric",
+    "require_dense_matrix",
 ]
 
 MetricName = Literal["geodesic", "visibility"]
@@ -177,6 +179,25 @@ def make_metric(
     raise InvalidInstanceError(f"unknown metric {metric!r}; choose one of {', '.join(METRICS)}")
 
 
+#: Peak memory of building a dense N x N matrix, in N x N float64 matrices: the result,
+#: the min-plus product's buffer, the Euclidean distances and their (N, N, 2) differences,
+#: the upper-triangle indices.  Measured 11.96 (geodesic) and 5.2 (visibility) at N=3000.
+DENSE_PEAK_COPIES = 12.0
+
+
+def require_dense_matrix(n: int, what: str, instead: str) -> None:
+    """Refuse, before any work, a dense ``n x n`` metric matrix beyond the memory budget.
+
+    Raises
+    ------
+    MemoryBudgetError
+        ``"<what> needs ... for the dense N x N distance matrix ...: <instead>"``
+        (:func:`swarmsim.memory.require`).
+    """
+    need = dense_matrix_bytes(n, DENSE_PEAK_COPIES)
+    require(need, f"{what} (N={n}: a dense N x N distance matrix)", instead)
+
+
 def distance_matrix(instance: Instance, metric: str = "geodesic") -> NDArray[np.float64]:
     """The exact N x N distance matrix of an instance's robots under ``metric``.
 
@@ -198,6 +219,17 @@ def distance_matrix(instance: Instance, metric: str = "geodesic") -> NDArray[np.
     >>> inst = swarmsim.Instance(dom, [(0.5, 2), (3.5, 2)])
     >>> float(swarmsim.distance_matrix(inst)[0, 1])  # around the square hole
     4.23606797749979
+
+    Raises
+    ------
+    MemoryBudgetError
+        The matrix and its work arrays would not fit the memory budget
+        (:mod:`swarmsim.memory`); checked before any work.
     """
+    require_dense_matrix(
+        instance.n_robots,
+        "the distance matrix",
+        "use fewer robots, or raise SWARMSIM_MEMORY if the machine has the memory",
+    )
     m = make_metric(instance.domain, instance.radius, instance.positions, metric)
     return m.matrix()

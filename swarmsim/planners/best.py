@@ -69,7 +69,7 @@ import numpy as np
 
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
-from swarmsim.metrics import Metric, make_metric
+from swarmsim.metrics import Metric, make_metric, require_dense_matrix
 from swarmsim.planners.exact import optimal_awakening_tree, tree_routes
 from swarmsim.planners.options import Option, integer, number
 from swarmsim.planners.registry import register
@@ -496,6 +496,9 @@ def best(
     t_start = time.perf_counter()
     awake = list(instance.awake)
     sleepers = [int(i) for i in instance.sleeping]
+    require_dense_matrix(
+        instance.n_robots, "planner best", "use the cfa planner (a sparse spanner)"
+    )
     met = make_metric(instance.domain, instance.radius, instance.positions, metric)
     D = np.array(met.matrix(), dtype=np.float64)
     _check_reachable(D, awake, sleepers)

@@ -68,7 +68,7 @@ from numpy.typing import NDArray
 
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
-from swarmsim.metrics import Metric, make_metric
+from swarmsim.metrics import Metric, make_metric, require_dense_matrix
 from swarmsim.planners.options import Option, integer
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Leg, Route, Schedule
@@ -410,6 +410,7 @@ def exact(
             f"time grows as 3^s): {how}, or use another planner"
         )
     pts = instance.positions
+    require_dense_matrix(instance.n_robots, "planner exact", "use the cfa planner")
     m = make_metric(instance.domain, instance.radius, pts, metric)
     D = np.array(m.matrix(), dtype=np.float64)
     t0 = time.perf_counter()

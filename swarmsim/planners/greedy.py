@@ -20,7 +20,7 @@ import numpy as np
 
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
-from swarmsim.metrics import make_metric
+from swarmsim.metrics import make_metric, require_dense_matrix
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Leg, Route, Schedule
 
@@ -32,6 +32,7 @@ def greedy(instance: Instance, metric: str = "geodesic") -> Schedule:
     """Greedy nearest-unclaimed-sleeper schedule (baseline heuristic, no guarantee)."""
     pts = instance.positions
     n = instance.n_robots
+    require_dense_matrix(n, "planner greedy", "use the cfa planner (a sparse spanner)")
     m = make_metric(instance.domain, instance.radius, pts, metric)
     D = np.array(m.matrix(), dtype=np.float64)
     claimed = np.zeros(n, dtype=bool)

@@ -11,6 +11,16 @@ the same seed gives the same positions.
   ``clusters`` uniform centres;
 - ``grid``: a square lattice with a seeded offset whose step shrinks until enough points
   fit, then an even pick among its points (:func:`_place_grid`).
+
+A ``count`` that cannot fit is refused at once, before any sampling
+(:func:`_check_room`): robots ``spacing`` apart have disjoint discs of radius
+``spacing / 2`` about them, all inside the component grown by ``spacing / 2``, whose area
+is at most ``A + P s / 2 + pi s^2 / 4`` (``A`` and ``P`` the component's area and
+perimeter, ``s`` the spacing).  No placement exceeds that area; rejection sampling
+(``uniform``, ``clusters``) cannot even pass the random sequential packing's jamming
+density, 0.547 of it (Feder 1980), and stops adding long before.  What passes is bounded
+by a cap on the draws (:data:`_MAX_DRAWS`) and stops when a run of full batches places
+nobody, so a hopeless request ends in seconds.
 """
 
 from __future__ import annotations
@@ -48,7 +58,13 @@ _MAX_BATCH = 1 << 16
 _MIN_BATCH = 256
 _DRAWS_PER_ROBOT = 1000
 _MIN_DRAWS = 1_000_000
+# A hard cap on candidate draws, and the number of full batches in a row that may place
+# nobody, before rejection sampling gives up.
+_MAX_DRAWS = 20_000_000
+_BARREN_BATCHES = 8
 _MAX_ROUNDS = 1000
+# Random sequential packing of discs jams at this share of the plane (Feder 1980; 0.5472).
+_JAMMING_DENSITY = 0.5472
 # Grid placement: each attempt shrinks the lattice step by this factor.
 _GRID_SHRINK = 0.95
 _MAX_LATTICE = 1 << 22
@@ -148,6 +164,7 @@ def generate_robots(
     spacing = gen.spacing
     if spacing is None:
         spacing = max(2 * radius, domain.diagonal * _SPACING_FRACTION)
+    _check_room(part, gen, spacing, radius, path)
     accept = _acceptor(domain, part, radius)
     rng = np.random.default_rng(gen.seed)
     if gen.placement == "grid":
@@ -155,11 +172,18 @@ def generate_robots(
     elif gen.placement == "clusters":
         sigma = domain.diagonal * _SIGMA_FRACTION
         centres = _uniform_points(part, rng, gen.clusters)
-        pts = _throw_darts(_cluster_draw(rng, centres, sigma), accept, explicit, gen.count, spacing)
+        pts = _throw_darts(
+            _cluster_draw(rng, centres, sigma), accept, explicit, gen.count, spacing, part.bounds
+        )
     else:
         lo, hi = np.array(part.bounds[:2]), np.array(part.bounds[2:])
         pts = _throw_darts(
-            lambda n: rng.uniform(lo, hi, size=(n, 2)), accept, explicit, gen.count, spacing
+            lambda n: rng.uniform(lo, hi, size=(n, 2)),
+            accept,
+            explicit,
+            gen.count,
+            spacing,
+            part.bounds,
         )
     if len(pts) < gen.count:
         where = "the reachable free space" + (f" (radius {radius!r})" if radius else "")
@@ -172,6 +196,39 @@ def generate_robots(
         )
     log.debug("generated %d robots (%s, seed %d)", len(pts), gen.placement, gen.seed)
     return pts
+
+
+def _check_room(
+    part: Polygon, gen: Generator, spacing: float, radius: float, path: str | None
+) -> None:
+    """Refuse at once a ``count`` that cannot fit ``part`` at ``spacing`` (module docstring).
+
+    Raises
+    ------
+    ScenarioError
+        On ``robots.count``, saying how many fit at most.
+    """
+    if spacing <= 0:
+        return
+    disc = math.pi * spacing * spacing / 4
+    room = part.area + part.length * spacing / 2 + disc
+    density = 1.0 if gen.placement == "grid" else _JAMMING_DENSITY
+    most = math.floor(room * density / disc)
+    if gen.count <= most:
+        return
+    where = "the reachable free space" + (f" (radius {radius!r})" if radius else "")
+    how = (
+        "no placement can hold more"
+        if density == 1.0
+        else f"random placement jams at {density:.1%} of the area"
+    )
+    raise ScenarioError(
+        f"{gen.count} robots at least {spacing:.6g} apart cannot fit in {where} of area "
+        f"{part.area:.6g}: at most about {most} with placement {gen.placement!r} ({how}). "
+        "Lower robots.count or robots.spacing",
+        path=path,
+        field="robots.count",
+    )
 
 
 def _acceptor(
@@ -225,8 +282,69 @@ def _far_from(
     """Which candidates are at least ``spacing`` from every point of ``others``."""
     if not len(others) or not len(cand) or spacing <= 0:
         return np.ones(len(cand), dtype=bool)
-    d, _ = cKDTree(others).query(cand, k=1, distance_upper_bound=spacing)
+    # An unbalanced tree builds several times faster and answers the same.
+    tree = cKDTree(others, balanced_tree=False, compact_nodes=False)
+    d, _ = tree.query(cand, k=1, distance_upper_bound=spacing)
     return np.asarray(~(d < spacing), dtype=bool)
+
+
+class _SpacingGrid:
+    """Generated points in square cells of side ``spacing / 1.5`` (so at most one point a
+    cell): which candidates are ``spacing`` from all of them, in O(1) per candidate.
+
+    A tree rebuilt over every point placed so far, batch after batch, costs O(P log P) a
+    batch; the grid is kept and grows in place.  The test is the tree's: a candidate is
+    refused when some point is closer than ``spacing``.
+    """
+
+    # Cells around a candidate that can hold a point closer than the spacing.
+    _REACH = 2
+
+    def __init__(self, lo: NDArray[np.float64], hi: NDArray[np.float64], spacing: float):
+        self.spacing = spacing
+        self.side = spacing / 1.5
+        self.lo = lo - self._REACH * self.side
+        self.shape = tuple(
+            int(x) for x in np.floor((hi - self.lo) / self.side) + 2 * self._REACH + 1
+        )
+        self.cell = np.full(self.shape, -1, dtype=np.int32)
+        self.points = np.zeros((0, 2))
+
+    @staticmethod
+    def fits(lo: NDArray[np.float64], hi: NDArray[np.float64], spacing: float) -> bool:
+        """Whether the grid over the box ``lo..hi`` is small enough to keep (<= 2^24 cells)."""
+        if spacing <= 0:
+            return False
+        cells = np.prod((hi - lo) / (spacing / 1.5) + 2 * _SpacingGrid._REACH + 1)
+        return bool(cells <= 1 << 24)
+
+    def _index(self, pts: NDArray[np.float64]) -> NDArray[np.int64]:
+        ij = np.floor((pts - self.lo) / self.side).astype(np.int64)
+        return np.clip(ij, self._REACH, np.array(self.shape) - 1 - self._REACH)
+
+    def far(self, cand: NDArray[np.float64]) -> NDArray[np.bool_]:
+        ok = np.ones(len(cand), dtype=bool)
+        if not len(cand) or not len(self.points):
+            return ok
+        flat, cells = self._flat(cand), self.cell.ravel()
+        r, ny = self._REACH, self.shape[1]
+        for di in range(-r, r + 1):
+            for dj in range(-r, r + 1):
+                k = cells.take(flat + (di * ny + dj))
+                hit = np.flatnonzero(k >= 0)
+                if len(hit):
+                    diff = cand[hit] - self.points[k[hit]]
+                    close = np.einsum("ij,ij->i", diff, diff) < self.spacing * self.spacing
+                    ok[hit[close]] = False
+        return ok
+
+    def _flat(self, pts: NDArray[np.float64]) -> NDArray[np.int64]:
+        ij = self._index(pts)
+        return np.asarray(ij[:, 0] * self.shape[1] + ij[:, 1], dtype=np.int64)
+
+    def add(self, pts: NDArray[np.float64]) -> None:
+        self.cell.ravel()[self._flat(pts)] = len(self.points) + np.arange(len(pts))
+        self.points = np.concatenate([self.points, pts])
 
 
 def _throw_darts(
@@ -235,27 +353,43 @@ def _throw_darts(
     existing: NDArray[np.float64],
     count: int,
     spacing: float,
+    box: tuple[float, float, float, float],
 ) -> NDArray[np.float64]:
     """Up to ``count`` accepted points, pairwise and from ``existing`` >= ``spacing`` apart.
 
     Candidates come in batches; a batch is filtered as a whole (accepted, far from the points
     placed so far) and, of every too-close pair inside it, the later one is dropped, which
     keeps the result deterministic and the loop vectorised.  Stops when ``count`` points are
-    placed or the draw budget is spent.
+    placed, the draw budget is spent, a run of full batches placed nobody, or the share of
+    draws that land in the last full batch, times the draws left, is less than the points
+    missing (that share only falls as points are placed).
     """
     placed = np.zeros((0, 2))
-    budget = max(_DRAWS_PER_ROBOT * count, _MIN_DRAWS)
+    lo, hi = np.array(box[:2], dtype=np.float64), np.array(box[2:], dtype=np.float64)
+    budget = min(max(_DRAWS_PER_ROBOT * count, _MIN_DRAWS), _MAX_DRAWS)
     drawn = 0
     rate = 0.5
-    while len(placed) < count and drawn < budget:
+    barren = 0
+    grid: _SpacingGrid | None = None
+    while len(placed) < count and drawn < budget and barren < _BARREN_BATCHES:
         need = count - len(placed)
         n = int(min(_MAX_BATCH, max(_MIN_BATCH, math.ceil(2 * need / rate))))
         cand = draw(n)
         drawn += n
+        # Both tests keep a candidate on its own merits, so their order does not matter:
+        # the cheap spacing test goes first.
+        cand = cand[_far_from(cand, existing, spacing)]
+        if grid is None and _SpacingGrid.fits(lo, hi, spacing):
+            # Candidates outside the box are outside the room and fail ``accept``.
+            grid = _SpacingGrid(lo, hi, spacing)
+        if grid is not None:
+            cand = cand[grid.far(cand)]
+        else:
+            cand = cand[_far_from(cand, placed, spacing)]
         cand = cand[accept(cand)]
-        cand = cand[_far_from(cand, np.concatenate([existing, placed]), spacing)]
         if len(cand) > 1 and spacing > 0:
-            pairs = cKDTree(cand).query_pairs(spacing, output_type="ndarray")
+            tree = cKDTree(cand, balanced_tree=False, compact_nodes=False)
+            pairs = tree.query_pairs(spacing, output_type="ndarray")
             if len(pairs):
                 keep = np.ones(len(cand), dtype=bool)
                 keep[pairs.max(axis=1)] = False
@@ -263,6 +397,13 @@ def _throw_darts(
         # Shrinking the estimate when nothing fits makes the next batch larger.
         rate = max(len(cand) / n, rate / 4, 1e-6)
         placed = np.concatenate([placed, cand[:need]])
+        if grid is not None:
+            grid.add(cand[:need])
+        barren = barren + 1 if len(cand) == 0 and n == _MAX_BATCH else 0
+        # The share of draws that land only falls as robots fill the room, so when the
+        # draws left cannot place the robots still missing at today's share, stop now.
+        if n == _MAX_BATCH and (count - len(placed)) > (len(cand) / n) * (budget - drawn):
+            break
     return placed
 
 
