@@ -23,7 +23,6 @@ File layout (``format`` = ``"swarmsim.recording/1"``)::
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import os
@@ -296,29 +295,145 @@ class Recording:
         )
 
 
+@dataclass(frozen=True)
+class _Member:
+    """One array of a recording archive, as its headers describe it (nothing decompressed)."""
+
+    shape: tuple[int, ...]
+    dtype: np.dtype[Any]
+    packed: int  # bytes in the archive
+    size: int  # bytes once decompressed
+
+
+# Kinds of dtype each member may have (numpy's dtype.kind letters).
+_KINDS = {
+    "times": "fiu",
+    "positions": "fiu",
+    "wake_time": "fiu",
+    "woken_by": "iu",
+    "trigger": "iu",
+    "stuck": "biu",
+    "outer": "fiu",
+    "holes": "fiu",
+    "hole_sizes": "iu",
+    **{k: "U" for k in _TEXTS},
+}
+# A member that decompresses to more than this many times its packed size, and to more
+# than _BOMB_FLOOR bytes, is refused: np.savez stores arrays as they are (1:1), and
+# compressed floats of a real run shrink a few times at most.
+_BOMB_RATIO = 100
+_BOMB_FLOOR = 64 << 20
+
+
+def _members(name: str, zf: zipfile.ZipFile) -> dict[str, _Member]:
+    """The header of every member the format knows, read without decompressing its data."""
+    out: dict[str, _Member] = {}
+    for info in zf.infolist():
+        key = info.filename.removesuffix(".npy")
+        if key not in _KINDS:
+            continue  # unknown members are never read
+        try:
+            with zf.open(info) as fh:
+                version = np.lib.format.read_magic(fh)
+                if version == (1, 0):
+                    shape, _fortran, dtype = np.lib.format.read_array_header_1_0(fh)
+                elif version == (2, 0):
+                    shape, _fortran, dtype = np.lib.format.read_array_header_2_0(fh)
+                else:
+                    raise ValueError(f"unsupported .npy version {version}")
+                header = fh.tell()
+        except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+            raise RecordingError(f"{name}: corrupt entry {key!r}: {exc}") from None
+        if dtype.hasobject:
+            raise RecordingError(f"{name}: entry {key!r} holds Python objects, not numbers")
+        size = header + math.prod(shape) * dtype.itemsize
+        if size != info.file_size:
+            raise RecordingError(
+                f"{name}: corrupt entry {key!r}: its header describes {size} bytes, the "
+                f"archive holds {info.file_size}"
+            )
+        out[key] = _Member(tuple(shape), dtype, info.compress_size, info.file_size)
+    return out
+
+
+def _check_members(name: str, members: Mapping[str, _Member]) -> None:
+    """Refuse, before decompressing anything, members of the wrong kind or shape, shapes
+    that disagree, a zip bomb, or more than the memory budget."""
+    from swarmsim.memory import require
+
+    for key, m in members.items():
+        if m.dtype.kind not in _KINDS[key]:
+            what = "text" if _KINDS[key] == "U" else "numbers"
+            raise RecordingError(f"{name}: entry {key!r} must hold {what}, not {m.dtype.str}")
+        if m.size > _BOMB_FLOOR and m.size > _BOMB_RATIO * max(m.packed, 1):
+            raise RecordingError(
+                f"{name}: entry {key!r} would expand from {m.packed} to {m.size} bytes: "
+                "not a recording swarmsim wrote"
+            )
+    want = {
+        "times": 1,
+        "positions": 3,
+        "wake_time": 1,
+        "woken_by": 1,
+        "trigger": 1,
+        "stuck": 1,
+        "outer": 2,
+        "holes": 2,
+        "hole_sizes": 1,
+        **{k: 0 for k in _TEXTS},
+    }
+    for key, ndim in want.items():
+        if key in members and len(members[key].shape) != ndim:
+            raise RecordingError(
+                f"{name}: entry {key!r} has shape {members[key].shape}, expected {ndim} axes"
+            )
+    if {"times", "positions", "wake_time"} <= set(members):
+        f, n = members["times"].shape[0], members["wake_time"].shape[0]
+        problems = [
+            f"{key} has shape {members[key].shape}, expected {shape}"
+            for key, shape in (
+                ("positions", (f, n, 2)),
+                ("woken_by", (n,)),
+                ("trigger", (n,)),
+                ("stuck", (n,)),
+            )
+            if key in members and members[key].shape != shape
+        ]
+        if problems:
+            raise RecordingError(f"{name}: inconsistent recording: " + "; ".join(problems))
+    for key in ("outer", "holes"):
+        if key in members and members[key].shape[1:] != (2,):
+            raise RecordingError(f"{name}: entry {key!r} has shape {members[key].shape}")
+    # Each array is read, then converted (a copy) once.
+    total = 2 * sum(m.size for m in members.values())
+    require(total, f"{name}: loading the recording", "the recording is too large for this budget")
+
+
 def _read_archive(name: str) -> dict[str, NDArray[Any]]:
-    """Every entry of the ``.npz`` file ``name``, checked for the format tag and entries."""
+    """The entries of the ``.npz`` file ``name``, checked from their headers (kinds, shapes,
+    sizes) before any data are decompressed, then for the format tag."""
     try:
-        raw = Path(name).read_bytes()
+        zf = zipfile.ZipFile(name)
     except FileNotFoundError:
         raise RecordingError(f"{name}: no such file") from None
     except IsADirectoryError:
         raise RecordingError(f"{name}: is a folder, not a recording") from None
+    except (zipfile.BadZipFile, EOFError, ValueError) as exc:
+        raise RecordingError(f"{name}: not a swarmsim recording (.npz): {exc}") from None
     except OSError as exc:
         raise RecordingError(f"{name}: cannot read the file: {exc.strerror or exc}") from None
-    try:
-        npz = np.load(io.BytesIO(raw), allow_pickle=False)
-    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
-        raise RecordingError(f"{name}: not a swarmsim recording (.npz): {exc}") from None
-    if not isinstance(npz, np.lib.npyio.NpzFile):
-        raise RecordingError(f"{name}: not a swarmsim recording (.npz archive expected)")
-    with npz:
-        missing = [k for k in (*_TEXTS, *_ARRAYS, *_RINGS) if k not in npz.files]
+    with zf:
+        members = _members(name, zf)
+        missing = [k for k in (*_TEXTS, *_ARRAYS, *_RINGS) if k not in members]
         if "format" in missing:
             raise RecordingError(f"{name}: not a swarmsim recording (no 'format' entry)")
+        _check_members(name, members)
         try:
-            data = {k: npz[k] for k in npz.files}
-        except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+            data = {}
+            for key in members:
+                with zf.open(f"{key}.npy") as fh:
+                    data[key] = np.lib.format.read_array(fh, allow_pickle=False)
+        except (ValueError, OSError, zipfile.BadZipFile, EOFError, KeyError) as exc:
             raise RecordingError(f"{name}: corrupt archive: {exc}") from None
     tag = str(data["format"])
     if tag != FORMAT:
