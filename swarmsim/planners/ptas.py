@@ -90,11 +90,13 @@ from swarmsim.planners.options import Option, boolean, choice, integer, number
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Leg, Route, Schedule
 
-__all__ = ["PIXEL_STARTS", "Pixels", "grid_size", "pixelate", "ptas"]
+__all__ = ["MAX_GRID", "PIXEL_STARTS", "Pixels", "grid_size", "pixelate", "ptas"]
 
 log = logging.getLogger(__name__)
 
 PIXEL_STARTS = ("handoff", "after_tree")
+#: The finest grid: squares per side (a million pixels).
+MAX_GRID = 1000
 
 
 def grid_size(eps: Any = 0.5, grid: Any = None) -> int:
@@ -108,7 +110,7 @@ def grid_size(eps: Any = 0.5, grid: Any = None) -> int:
     if grid is not None:
         if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 1:
             raise PlannerError(f"ptas option grid must be an integer >= 1, got {grid!r}")
-        return int(grid)
+        return _bounded(int(grid))
     if (
         isinstance(eps, bool)
         or not isinstance(eps, (int, float, np.integer, np.floating))
@@ -117,7 +119,16 @@ def grid_size(eps: Any = 0.5, grid: Any = None) -> int:
     ):
         raise PlannerError(f"ptas option eps must be a number > 0, got {eps!r}")
     # A hair of slack so that eps = 1/3 (rounded) still gives 3.
-    return max(1, math.ceil(1.0 / float(eps) - 1e-9))
+    return _bounded(max(1, math.ceil(min(1.0 / float(eps), MAX_GRID + 1.0) - 1e-9)))
+
+
+def _bounded(m: int) -> int:
+    if m > MAX_GRID:
+        raise PlannerError(
+            f"ptas: a grid of {m} x {m} pixels is too fine (at most {MAX_GRID} a side, "
+            f"eps >= {1 / MAX_GRID:g}): each pixel is a polygon to cut and solve"
+        )
+    return m
 
 
 @dataclass(frozen=True)
@@ -206,7 +217,7 @@ def pixelate(domain: Domain, points: NDArray[np.float64], m: int) -> Pixels:
     "ptas",
     options={
         "eps": Option(0.5, number(0.0, exclusive_minimum=True)),
-        "grid": Option(None, integer(1, nullable=True)),
+        "grid": Option(None, integer(1, MAX_GRID, nullable=True)),
         "max_exact": Option(MAX_SLEEPERS, integer(0, HARD_LIMIT)),
         "spanner": Option("vrw", choice(*SPANNER_KINDS)),
         "return_home": Option(True, boolean()),

@@ -48,6 +48,7 @@ from swarmsim.simulation.recording import Recording
 __all__ = [
     "EXTENSIONS",
     "GIF_MAX_FPS",
+    "MAX_FRAMES",
     "gif_delays",
     "gif_frame_rate",
     "video_times",
@@ -58,6 +59,8 @@ log = logging.getLogger(__name__)
 
 #: Output types by extension.
 EXTENSIONS = (".mp4", ".gif")
+#: The most frames a video may have (over 9 hours at 30 fps).
+MAX_FRAMES = 1_000_000
 #: Default video length when no speed-up is given, in seconds.
 DEFAULT_LENGTH = 10.0
 #: The GIF palette index of transparent ("unchanged") pixels in delta frames.
@@ -105,12 +108,26 @@ def video_times(
 
     ``speedup`` is in simulated time units per video second; None: the run in about
     :data:`DEFAULT_LENGTH` seconds.  The last time is the recording's end.
+
+    Raises
+    ------
+    RenderError
+        Times that are not finite, or a video of more than :data:`MAX_FRAMES` frames
+        (refused before any frame is drawn; a larger ``speedup`` shortens it).
     """
     t0, t1 = float(times[0]), float(times[-1])
     span = t1 - t0
+    if not (math.isfinite(t0) and math.isfinite(t1)):
+        raise RenderError(f"the recording's times are not finite ({t0!r} to {t1!r})")
     if speedup is None:
         speedup = span / DEFAULT_LENGTH if span > 0 else 1.0
-    n = math.floor(span / speedup * fps + 1e-9) + 1
+    frames = span / speedup * fps
+    if not frames < MAX_FRAMES:
+        raise RenderError(
+            f"the video would have {frames:.3g} frames (at most {MAX_FRAMES}): "
+            f"raise --speedup above {span * fps / MAX_FRAMES:.3g} time units per second"
+        )
+    n = math.floor(frames + 1e-9) + 1
     ts = t0 + np.arange(n, dtype=np.float64) * (speedup / fps)
     if ts[-1] < t1 - 1e-12 * max(1.0, abs(t1)):
         ts = np.append(ts, t1)  # end on the last recorded picture
