@@ -474,8 +474,9 @@ def summary_table(report: Report) -> str:
                 else ""
             ),
         ),
-        ("planned makespan", _fmt(report.planned_makespan)),
-        ("executed makespan", _fmt(report.executed_makespan)),
+        # Significant digits, not decimals: a domain a millimetre wide is not all zeros.
+        ("planned makespan", _fmt(report.planned_makespan, ".6g")),
+        ("executed makespan", _fmt(report.executed_makespan, ".6g")),
         ("ratio", _fmt(report.makespan_ratio, ".4f")),
         ("never woken", _indices(report.never_woken)),
         ("stuck", _indices(report.stuck)),
@@ -487,10 +488,13 @@ def summary_table(report: Report) -> str:
         rows.append(
             (
                 "delay (exec - plan)",
-                f"median {_fmt(d.median)}  p95 {_fmt(d.p95)}  max {_fmt(d.max)}",
+                f"median {_fmt(d.median, '.4g')}  p95 {_fmt(d.p95, '.4g')}  "
+                f"max {_fmt(d.max, '.4g')}",
             )
         )
     sim = report.simulation
-    rows.append(("simulation", f"{sim.steps} steps to t = {_fmt(sim.end_time)}: {sim.end_reason}"))
+    rows.append(
+        ("simulation", f"{sim.steps} steps to t = {_fmt(sim.end_time, '.6g')}: {sim.end_reason}")
+    )
     width = max(len(k) for k, _ in rows)
     return "\n".join(f"  {k:<{width}}  {v}" for k, v in rows)

@@ -163,18 +163,14 @@ def test_report_survives_a_recording_round_trip(tmp_path: Path) -> None:
 def test_summary_table_shows_the_headline_numbers() -> None:
     rep = build_report(_recording([0.0, 4.0, 7.5, 9.0], [-1, 0, 0, 2], [False] * 4))
     table = summary_table(rep)
-    expected = (
-        "planned makespan",
-        "7.000",
-        "executed makespan",
-        "7.500",
-        "1.0714",
-        "opportunistic wakes  1 (3)",
-        "wall penetrations    3",
-        "never woken",
-    )
-    for text in expected:
-        assert text in table
+    rows = dict(line.strip().split("  ", 1) for line in table.splitlines())
+    rows = {k: v.strip() for k, v in rows.items()}
+    assert rows["planned makespan"] == "7"
+    assert rows["executed makespan"] == "7.5"
+    assert rows["ratio"] == "1.0714"
+    assert rows["opportunistic wakes"] == "1 (3)"
+    assert rows["wall penetrations"] == "3"
+    assert "never woken" in rows
 
 
 def test_inconsistent_recording_is_refused() -> None:
