@@ -232,14 +232,17 @@ def choose_planner(
     """
     table = dict(scenario.planner)
     t_method, t_metric = table.pop("method", None), table.pop("metric", None)
-    _check_table(scenario, t_method, t_metric, table)
     method = planner if planner is not None else (t_method or DEFAULT_PLANNER)
     met = metric if metric is not None else (t_metric or DEFAULT_METRIC)
+    # Options of a table without a method are those of whichever planner runs.
+    _check_table(scenario, t_method, t_metric, table, t_method or method)
     own = table if t_method in (None, method) else {}
     return PlannerChoice(method, met, {**own, **(options or {})})
 
 
-def _check_table(scenario: Scenario, method: Any, metric: Any, options: Mapping[str, Any]) -> None:
+def _check_table(
+    scenario: Scenario, method: Any, metric: Any, options: Mapping[str, Any], owner: Any
+) -> None:
     """Refuse a bad ``[planner]`` table, naming the file and the field."""
     path = scenario.path or scenario.name
     if method is not None:
@@ -253,9 +256,13 @@ def _check_table(scenario: Scenario, method: Any, metric: Any, options: Mapping[
             path=path,
             field="planner.metric",
         )
+    try:
+        planner_spec(owner)
+    except PlannerError:
+        return  # an explicit planner that does not exist: plan() says so
     for key, value in options.items():
         try:
-            check_options(method or DEFAULT_PLANNER, {key: value})
+            check_options(owner, {key: value})
         except PlannerError as exc:
             raise ScenarioError(str(exc), path=path, field=f"planner.{key}") from None
 
