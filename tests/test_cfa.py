@@ -107,7 +107,7 @@ def test_cfa_steiner_set_reported_and_validated() -> None:
     s = swarmsim.plan(inst, method="cfa", steiner="reflex")
     assert s.n_robots == inst.n_robots + s.info["cfa"]["n_steiner"]
     assert s.steiner[inst.n_robots :].all() and not s.steiner[: inst.n_robots].any()
-    with pytest.raises(swarmsim.PlannerError, match="unknown Steiner set 'all'"):
+    with pytest.raises(swarmsim.PlannerError, match=r"steiner: expected one of paper.*'all'"):
         swarmsim.plan(inst, method="cfa", steiner="all")
-    with pytest.raises(swarmsim.PlannerError, match="unknown"):
+    with pytest.raises(swarmsim.PlannerError, match=r"spanner: expected one of vrw.*'yao'"):
         swarmsim.plan(inst, method="cfa", spanner="yao")

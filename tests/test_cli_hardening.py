@@ -252,6 +252,9 @@ def test_signal_during_mp4_encoding_leaves_nothing(
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        # A job started in the background inherits SIGINT ignored (and swarmsim keeps it
+        # so); this test is about the default disposition.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         encoders: dict[int, str] = {}
