@@ -4,6 +4,12 @@ A :class:`Domain` is the closed region ``P`` bounded by one outer ring, minus th
 of its holes.  :meth:`Domain.free_space` erodes it by a radius ``r`` into the set ``F`` of
 legal disc centres and returns a :class:`FreeSpace`: the arrays every geometric kernel reads
 (vertices, edges, the free wedge at every vertex, reflex vertices, pinch points).
+
+The true ``F`` has round corners: around every reflex vertex ``v`` of ``P`` (a wall corner
+that juts into the free space) it is bounded by an arc of the circle of radius ``r`` about
+``v``.  :func:`erode` replaces each such arc by a polygonal arc *around* it (circumscribed:
+its vertices outside the circle, every edge tangent to it), so ``F`` as built contains no
+point closer than ``r`` to a wall, and a path planned in it keeps a disc off the walls.
 """
 
 from __future__ import annotations
@@ -20,13 +26,18 @@ from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import LinearRing, MultiPolygon, Polygon
 
 from swarmsim.errors import InvalidDomainError
+from swarmsim.geometry.predicates import orient2d
 from swarmsim.geometry.rings import RingError, normalise_ring
 
-__all__ = ["Domain", "FreeSpace"]
+__all__ = ["QUAD_SEGS", "Domain", "FreeSpace", "erode"]
 
-# Arcs of the eroded free space are approximated by this many segments per quarter circle.
-# Chords cut inside the true arc by at most r * (1 - cos(pi / 32)) ~ 0.5% of r.
+# The round corners of the eroded free space are replaced by polygonal arcs around them, with
+# pieces of at most a quarter turn / QUAD_SEGS: their vertices stand at most
+# r (1 / cos(pi / 32) - 1) ~ 0.48% of r beyond the true arc.
 QUAD_SEGS = 8
+# The free space is eroded by a hair less than r, so that a disc exactly r from a wall (as
+# Instance accepts it, up to the same relative tolerance) is a legal centre.
+_HAIR = 1e-9
 
 
 def _readonly(a: NDArray[Any]) -> NDArray[Any]:
@@ -146,10 +157,10 @@ class FreeSpace:
         wedge_end = vertices[end_vertex] - vertices
         u = vertices[nxt] - vertices
         w = wedge_end
-        cross = u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]
+        turn = orient2d(vertices, vertices[nxt], vertices[end_vertex])
         dot = np.einsum("ij,ij->i", u, w)
         # Reflex: the counter-clockwise sweep from u to w exceeds a half turn.
-        reflex = (cross < 0) | ((cross == 0) & (dot < 0))
+        reflex = (turn < 0) | ((turn == 0) & (dot < 0))
         prepared = geom if not geom.is_empty else Polygon()
         shapely.prepare(prepared)
         return cls(
@@ -300,6 +311,112 @@ def _node_touching_holes(holes: list[NDArray[np.float64]]) -> list[NDArray[np.fl
     return out
 
 
+def erode(domain: Domain, radius: float, *, quad_segs: int = QUAD_SEGS) -> Polygon | MultiPolygon:
+    """The domain without the points closer than ``radius`` to its walls, corners circumscribed.
+
+    ``P`` minus the union of, for every edge, the rectangle of the points within ``r`` of
+    the edge's line that project onto the edge, and, at every reflex vertex ``v`` of a
+    ring, a polygonal fan around the sector of points whose nearest wall point is ``v``.
+    The fan over a turn of angle ``theta`` is split into an even number ``k`` of equal
+    pieces of at most ``pi / (2 quad_segs)``; its outer vertices stand at ``r /
+    cos(theta / (2 k))`` from ``v`` at the pieces' mid-angles, so that each of its edges is
+    tangent to the circle of radius ``r`` about ``v`` (the first and the last continue the
+    offset edges, which are lengthened to meet them).  An even ``k`` keeps the tangent
+    point on the corner's bisector: a disc touching the corner there, as a Steiner robot
+    stands, stays a legal centre.
+
+    Every point of ``P`` closer than ``r`` to a wall is removed (its nearest wall point is
+    inside an edge, or a reflex vertex of a ring, also at a pinch point), and every point
+    removed is within ``r / cos(pi / (4 quad_segs))`` of a wall: ``F`` lies between the
+    exact erosions by that radius and by ``r``.  So a gap between a wall corner and a wall
+    a little wider than ``2 r`` can close where the exact erosion leaves it open (by at
+    most ``r (1 / cos(pi / (4 quad_segs)) - 1)``, 0.48% of ``r`` for the default).
+
+    Parameters
+    ----------
+    domain : Domain
+    radius : float
+        ``r > 0``; erosion is by ``r (1 - 1e-9)`` so that a disc exactly ``r`` from a wall
+        is kept.
+    quad_segs : int
+        Pieces per quarter turn (at least).
+
+    Returns
+    -------
+    shapely Polygon or MultiPolygon
+        Valid, possibly empty.
+
+    Raises
+    ------
+    InvalidDomainError
+        ``radius`` not a finite number > 0.
+
+    Notes
+    -----
+    O(n) construction of ``n`` rectangles and at most ``n`` fans of at most ``2 quad_segs
+    + 1`` vertices each (a convex hole's pieces make one convex polygon, built directly),
+    then one GEOS union, by disjoint subsets, and one difference: O(m log m) in the number
+    ``m`` of their vertices, plus the overlay work where pieces overlap.
+    """
+    if not (math.isfinite(radius) and radius > 0):
+        raise InvalidDomainError(f"erosion radius must be a finite number > 0, got {radius}")
+    base = domain.free_space(0.0)
+    r = float(radius) * (1 - _HAIR)
+    V, nxt, prv = base.vertices, base.nxt, base.prv
+    d = V[nxt] - V
+    u = d / np.hypot(d[:, 0], d[:, 1])[:, None]
+    n = np.column_stack([-u[:, 1], u[:, 0]])  # towards the interior of P
+    u_in, n_in = u[prv], n[prv]
+    cross = u_in[:, 0] * u[:, 1] - u_in[:, 1] * u[:, 0]
+    dot = np.einsum("ij,ij->i", u_in, u)
+    corner = cross < 0  # a right turn: the interior wedge exceeds a half turn
+    theta = np.where(corner, np.arctan2(-cross, dot), 0.0)
+    quantum = math.pi / (2 * quad_segs)
+    k = np.maximum(2 * np.ceil(theta / (2 * quantum)), 2).astype(np.int64)
+    half = theta / (2 * k)
+    ext = r * np.tan(half)  # 0 where there is no corner
+    # The first and last outer vertex of every corner's fan, shared bit for bit with the
+    # lengthened rectangles, so that the union leaves no sliver between them.
+    first = V + r * n_in + ext[:, None] * u_in
+    last = V + r * n - ext[:, None] * u
+    start = V - ext[:, None] * u
+    stop = V[nxt] + ext[nxt][:, None] * u
+    rects = np.stack([start - r * n, stop - r * n, first[nxt], last], axis=1)
+    # The outer vertices of every corner's fan, turning clockwise: first, the pieces'
+    # mid-angles 1 .. k-2, last.
+    rim: dict[int, NDArray[np.float64]] = {}
+    idx = np.flatnonzero(corner)
+    for kk in np.unique(k[idx]).tolist():
+        sel = idx[k[idx] == kk]
+        a0 = np.arctan2(n_in[sel, 1], n_in[sel, 0])
+        m = np.arange(1, kk - 1)
+        ang = a0[:, None] - (m[None, :] + 0.5) * (2 * half[sel])[:, None]
+        rho = (r / np.cos(half[sel]))[:, None, None]
+        mid = V[sel][:, None, :] + rho * np.stack([np.cos(ang), np.sin(ang)], axis=2)
+        outer = np.concatenate([first[sel][:, None], mid, last[sel][:, None]], axis=1)
+        rim.update(zip(sel.tolist(), outer, strict=True))
+    sizes = [len(domain.outer), *(len(h) for h in domain.holes)]
+    ends = np.cumsum(sizes)
+    pieces = []
+    for ring, (lo, hi) in enumerate(zip(ends - sizes, ends, strict=True)):
+        if ring > 0 and corner[lo:hi].all():
+            # A convex hole: with its rectangles and fans it makes the convex polygon of
+            # its fans' outer vertices (the same points), one piece instead of 2 per vertex.
+            pieces.append(shapely.polygons(np.concatenate([rim[i] for i in range(lo, hi)])))
+            continue
+        pieces.extend(shapely.polygons(rects[lo:hi]))
+        for i in range(lo, hi):
+            if corner[i]:
+                pieces.append(shapely.polygons(np.concatenate([V[i][None], rim[i]])))
+    # Rings far apart (more than 2r) give disjoint sets of pieces: much faster to unite.
+    walls = shapely.disjoint_subset_union_all(np.array(pieces, dtype=object))
+    rest = shapely.difference(domain.polygon, walls)
+    parts = [g for g in shapely.get_parts(rest) if g.geom_type == "Polygon" and not g.is_empty]
+    if not parts:
+        return Polygon()
+    return parts[0] if len(parts) == 1 else MultiPolygon(parts)
+
+
 @dataclass(frozen=True, eq=False)
 class Domain:
     """A closed polygonal domain with holes, validated and normalised at construction.
@@ -434,9 +551,7 @@ class Domain:
                 rings = [(0, self.outer), *((0, h) for h in self.holes)]
                 cache[radius] = FreeSpace.from_rings(Polygon(self.outer, self.holes), rings, 0.0)
             else:
-                # A hair less than r, so that a robot exactly r from a wall is inside F.
-                geom = self.polygon.buffer(-radius * (1 - 1e-9), quad_segs=QUAD_SEGS)
-                cache[radius] = FreeSpace.from_polygon(geom, radius)
+                cache[radius] = FreeSpace.from_polygon(erode(self, radius), radius)
         return cache[radius]
 
     def __eq__(self, other: object) -> bool:
