@@ -39,7 +39,7 @@ exit status:
        and why)
   2    a user error: bad input, option or output path (one line on stderr); for
        `compare`, a planner refused the scenario (the other rows are printed)
-  130  interrupted (SIGINT, Ctrl-C); 143: terminated (SIGTERM); outputs left as they were
+  130  interrupted (SIGINT, Ctrl-C); 143: terminated (SIGTERM); no output half-written
 """
 
 log = logging.getLogger("swarmsim")
@@ -332,15 +332,16 @@ def _video_plan(args: argparse.Namespace, table: Any, stem: str) -> dict[str, An
     exist (OutputError otherwise).
     """
     from swarmsim.render import check_output, options_from_table, parse_size
+    from swarmsim.render.options import positive
     from swarmsim.render.video import EXTENSIONS
 
     opts = options_from_table(table)
     if args.fps is not None:
-        opts["fps"] = args.fps
+        opts["fps"] = positive(args.fps, "--fps")
     if args.size is not None:
         opts["size"] = parse_size(args.size, what="--size")
     if args.speedup is not None:
-        opts["speedup"] = args.speedup
+        opts["speedup"] = positive(args.speedup, "--speedup")
     out = args.out or f"renders/{stem}.mp4"
     plot = args.plot or f"renders/{stem}.wake.png"
     for path, given in ((out, args.out), (plot, args.plot)):
@@ -390,6 +391,7 @@ def _run(args: argparse.Namespace) -> int:
     video = None if args.no_render else _video_plan(args, sc.render, sc.name)
     if video is not None and not args.report:
         args.report = f"renders/{sc.name}-report.json"
+        _make_folder(Path(args.report).parent)  # a default path: its folder is ours to make
     videos = [video["out"], video["plot"]] if video is not None else []
     check_outputs([args.report, args.recording, *videos])
     result = run_scenario(
@@ -512,10 +514,15 @@ def _compare(args: argparse.Namespace) -> int:
     if args.json != "-":
         _print_comparison(sc, metric, rows)
     if refused:
-        why = "; ".join(f"{r.choice.method}: {r.refused}" for r in refused)
+        why = "; ".join(_named(r.choice.method, r.refused or "refused") for r in refused)
         print(f"swarmsim: error: planner refused the scenario: {why}", file=sys.stderr)
         return 2
     return 0
+
+
+def _named(method: str, why: str) -> str:
+    """``why`` prefixed by the planner's name, unless the message already starts with it."""
+    return why if why.startswith(f"{method}: ") else f"{method}: {why}"
 
 
 def _print_comparison(sc: Any, metric: str, rows: Sequence[Any]) -> None:
@@ -667,7 +674,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (_Interrupted, KeyboardInterrupt) as exc:
         signum = exc.signum if isinstance(exc, _Interrupted) else signal.SIGINT
         name = "terminated (SIGTERM)" if signum == signal.SIGTERM else "interrupted (SIGINT)"
-        print(f"swarmsim: {name}; outputs left as they were", file=sys.stderr)
+        # Outputs finished before the signal stay (the report is written before the video).
+        print(f"swarmsim: {name}; no output half-written", file=sys.stderr)
         return 128 + int(signum)
     except BrokenPipeError:
         return 0

@@ -107,6 +107,8 @@ def test_bad_output_paths_are_refused_before_any_work(
         (["run", str(tiny), "--no-render", "--recording", str(tmp_path)], "is a folder"),
         (["run", str(tiny), "--plot", str(tmp_path / "x.png"), "--out", str(tmp_path)], "folder"),
         (["compare", str(tiny), "--json", str(tmp_path)], "is a folder"),
+        (["run", str(tiny), "--speedup", "-1", "--out", str(tmp_path / "v.mp4")], "--speedup"),
+        (["run", str(tiny), "--fps", "nan", "--out", str(tmp_path / "v.gif")], "--fps"),
     ]
     for argv, needle in cases:
         t0 = time.process_time()
@@ -123,6 +125,19 @@ def test_default_renders_folder_not_creatable_is_one_line(tiny: Path, tmp_path: 
     assert r.returncode == 2
     _one_line_error(r.stderr, "renders", "cannot create the default output folder")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["renders", "tiny.toml"]
+
+
+def test_default_report_folder_is_made_when_the_video_paths_are_given(
+    tiny: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    argv = ["run", str(tiny), "--ghost", "--speedup", "20", "--size", "64x64"]
+    r = _swarmsim(*argv, "--out", str(out / "v.gif"), "--plot", str(out / "w.png"), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    report = json.loads((tmp_path / "renders" / "tiny-report.json").read_text())
+    assert report["never_woken"] == [] and report["stuck"] == []
+    assert sorted(p.name for p in out.iterdir()) == ["v.gif", "w.png"]
 
 
 def test_existing_output_is_unchanged_when_the_command_fails(tiny: Path, tmp_path: Path) -> None:
@@ -184,7 +199,8 @@ def test_compare_with_a_refused_planner_prints_the_rest_and_exits_2(
     out, err = capsys.readouterr()
     rows = {line.split()[0]: line for line in out.splitlines()[2:]}
     assert set(rows) == {"greedy", "exact"} and "refused" in rows["exact"]
-    _one_line_error(err, "exact", "max_sleepers")
+    _one_line_error(err, "refused the scenario: exact: ", "max_sleepers")
+    assert "exact: exact:" not in err  # the planner named once
 
 
 def test_compare_prints_one_lower_bound(tiny: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -272,7 +288,7 @@ def test_signal_during_mp4_encoding_leaves_nothing(
             proc.kill()
             proc.wait()
     assert proc.returncode == code
-    assert err.count("\n") == 1 and "Traceback" not in err and "outputs left as they were" in err
+    assert err.count("\n") == 1 and "Traceback" not in err and "no output half-written" in err
     assert not [p.name for p in out.iterdir() if p.name.startswith(".")]
     assert not (out / "v.mp4").exists()
     time.sleep(0.5)

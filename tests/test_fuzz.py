@@ -3,8 +3,9 @@ over the scenario schema, random ``-O`` values and random ``.npz`` members.
 
 For every input: the exit code is 0, 1 or 2; with 2, stderr is one line; never a
 traceback; nothing is left behind in the output folder; an existing output file is
-unchanged when the command fails.  Examples per test: ``SWARMSIM_FUZZ_EXAMPLES``
-(default 15, the fast profile; 200 is the thorough one).
+unchanged when the command fails.  Examples per test: 75 under the reference profile
+(:func:`strategies.examples`), so 15 under ``fast`` (``make test``) and 375 under ``deep``
+(``make test-deep``).
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ from __future__ import annotations
 import contextlib
 import io
 import math
-import os
 import shutil
 import subprocess
 import sys
@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from strategies import examples
 
 import swarmsim
 from swarmsim.cli import main
@@ -33,10 +34,8 @@ from swarmsim.scenario import loads_scenario
 from swarmsim.scenario.writing import _emit_table
 from swarmsim.simulation import simulate
 
-EXAMPLES = int(os.environ.get("SWARMSIM_FUZZ_EXAMPLES", "15"))
 FUZZ = settings(
-    max_examples=EXAMPLES,
-    deadline=None,
+    examples(75),
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
 
