@@ -55,6 +55,7 @@ __all__ = [
     "jsonable",
     "open_output",
     "output_file",
+    "signals_held",
     "write_bytes",
     "write_json",
     "write_text",
@@ -276,7 +277,7 @@ def _commit(tmp: Path, target: OutputTarget) -> None:
         st: os.stat_result | None = os.stat(target.path)
     except FileNotFoundError:
         st = None
-    with _signals_held():
+    with signals_held():
         if st is not None and stat.S_ISREG(st.st_mode) and st.st_nlink > 1:
             _copy_in_place(tmp, target)
             return
@@ -318,8 +319,13 @@ def _copy_through(tmp: Path, target: OutputTarget) -> None:
 
 
 @contextlib.contextmanager
-def _signals_held() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM back while a file is put in place (delivered afterwards)."""
+def signals_held() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back for the ``with`` block; one that came is delivered after.
+
+    For steps that must not be cut in the middle: putting a file in place, handing a frame
+    to the video encoder.  Only the main thread receives signals; elsewhere this does
+    nothing.  A process started inside the block would inherit the mask: start none.
+    """
     if threading.current_thread() is not threading.main_thread():
         yield
         return

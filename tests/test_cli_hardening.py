@@ -293,3 +293,22 @@ def test_signal_during_mp4_encoding_leaves_nothing(
     assert not (out / "v.mp4").exists()
     time.sleep(0.5)
     assert not [p for p, n in encoders.items() if _alive(p, n)]
+
+
+def _option_cases() -> list[tuple[str, str]]:
+    from swarmsim.planners.registry import PLANNERS, planner_names
+
+    return [(m, key) for m in planner_names() for key in sorted(PLANNERS[m].options)]
+
+
+@pytest.mark.parametrize(("method", "key"), _option_cases())
+def test_every_planner_option_refuses_nonsense_in_one_line(
+    method: str, key: str, tiny: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # No registered option takes a NaN, a word, an empty value or a negative number: each
+    # is refused by the option's own type, in one line naming the planner and the option.
+    extra = ["-O", "time_limit=0.2"] if method == "best" and key != "time_limit" else []
+    for text in ("nan", "x", "", "-1"):
+        argv = ["plan", str(tiny), "--planner", method, "-O", f"{key}={text}", *extra]
+        assert main(argv) == 2, argv
+        _one_line_error(capsys.readouterr().err, f"'{method}'", key)

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from PIL import GifImagePlugin, Image
 
 from swarmsim.errors import RenderError
-from swarmsim.io import OutputError, output_file
+from swarmsim.io import OutputError, output_file, signals_held
 from swarmsim.render.frames import FrameRenderer, check_recording
 from swarmsim.render.options import parse_size, positive
 from swarmsim.render.outputs import check_output
@@ -331,14 +331,24 @@ def _write_mp4(
     )
 
     def send(frame: Any) -> None:
+        # A signal must not land inside the writer: its clean-up would flush the part of
+        # the frame left in the pipe's buffer to ffmpeg (which then complains on stderr, or
+        # blocks on a full pipe).  Held back here, it arrives between two frames.
         try:
-            writer.send(frame)
+            with signals_held():
+                writer.send(frame)
         except (OSError, RuntimeError) as exc:
             raise OutputError(f"{tmp}: ffmpeg failed: {exc}") from None
 
     n = 0
+    proc: Any = None
     try:
-        send(None)
+        try:  # starts ffmpeg (not with signals held: ffmpeg would inherit the mask)
+            writer.send(None)
+        except (OSError, RuntimeError) as exc:
+            raise OutputError(f"{tmp}: cannot start ffmpeg: {exc}") from None
+        frame_ = getattr(writer, "gi_frame", None)
+        proc = frame_.f_locals.get("p") if frame_ is not None else None
         last: NDArray[np.uint8] | None = None
         for frame in frames:
             send(frame)
@@ -349,12 +359,15 @@ def _write_mp4(
             send(last)
             n += 1
     except BaseException:
-        _kill_encoder(writer)
+        _kill_encoder(writer, proc)
         raise
     try:
-        writer.close()
+        writer.close()  # ffmpeg finishes the file; a signal meanwhile kills it
     except (OSError, RuntimeError) as exc:
         raise OutputError(f"{tmp}: ffmpeg failed: {exc}") from None
+    except BaseException:
+        _kill_encoder(writer, proc)
+        raise
     return n
 
 
@@ -363,22 +376,25 @@ class _EncoderAborted(BaseException):
     (an Exception or a plain close would let ffmpeg finish the file first)."""
 
 
-def _kill_encoder(writer: Any) -> None:
-    """End the ffmpeg process behind ``writer`` now and reap it, so none outlives the run.
+def _kill_encoder(writer: Any, proc: Any) -> None:
+    """End the ffmpeg process ``proc`` behind ``writer`` now and reap it, so none outlives
+    the run (a killed ffmpeg must be gone before the caller removes its half-written file).
 
-    The writer generator holds the process as its local ``p``; it is read before the
-    generator is closed so that the process can be waited for after the kill (a killed
-    ffmpeg must be gone before the caller removes its half-written file).
+    ``proc`` is the writer generator's local ``p``, read when it started ffmpeg.  It is
+    killed *before* the generator is closed: the generator's own clean-up would first close
+    ffmpeg's stdin, flushing a partial frame to it.  Its stdin is closed here after the
+    kill, so the buffered bytes are dropped (a flush to the dead pipe fails, and is
+    ignored) instead of being flushed when the pipe object is collected.
     """
-    frame = getattr(writer, "gi_frame", None)
-    proc = frame.f_locals.get("p") if frame is not None else None
-    with contextlib.suppress(BaseException):
-        writer.throw(_EncoderAborted())
     if proc is not None and hasattr(proc, "wait"):
         with contextlib.suppress(Exception):
             if proc.poll() is None:
                 proc.kill()
             proc.wait(timeout=10)
+        with contextlib.suppress(Exception):
+            proc.stdin.close()
+    with contextlib.suppress(BaseException):
+        writer.throw(_EncoderAborted())
 
 
 # -- GIF --------------------------------------------------------------------------------
