@@ -60,7 +60,8 @@ def test_bad_eps_is_a_clear_error(eps: object) -> None:
 def test_bad_grid_is_a_clear_error(grid: object) -> None:
     inst = random_instance(1, n=5)
     with pytest.raises(
-        swarmsim.PlannerError, match=r"ptas' option grid: expected an integer in 1\.\.1000 or none"
+        swarmsim.PlannerError,
+        match=r"ptas' option grid: expected an integer in 1\.\.1000000 or none",
     ):
         swarmsim.plan(inst, method="ptas", grid=grid)
 

@@ -92,13 +92,18 @@ def boolean() -> OptionType:
     return OptionType(expected, check, parse)
 
 
+def _num(x: float) -> str:
+    # Integers in full (1000000, not 1e+06); other numbers in short.
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
 def _bounds(low: float | None, high: float | None, low_open: bool = False) -> str:
     if low is not None and high is not None:
-        return f" in {low:g}..{high:g}"
+        return f" in {_num(low)}..{_num(high)}"
     if low is not None:
-        return f" {'>' if low_open else '>='} {low:g}"
+        return f" {'>' if low_open else '>='} {_num(low)}"
     if high is not None:
-        return f" <= {high:g}"
+        return f" <= {_num(high)}"
     return ""
 
 

@@ -95,8 +95,10 @@ __all__ = ["MAX_GRID", "PIXEL_STARTS", "Pixels", "grid_size", "pixelate", "ptas"
 log = logging.getLogger(__name__)
 
 PIXEL_STARTS = ("handoff", "after_tree")
-#: The finest grid: squares per side (a million pixels).
-MAX_GRID = 1000
+#: The finest grid, squares per side.  Only the occupied squares (at most one per robot) are
+#: ever cut, so the cost does not grow with it; the bound keeps the cell index ``i + m j``
+#: far inside int64 and the square's side far above rounding.
+MAX_GRID = 1_000_000
 
 
 def grid_size(eps: Any = 0.5, grid: Any = None) -> int:
@@ -126,7 +128,7 @@ def _bounded(m: int) -> int:
     if m > MAX_GRID:
         raise PlannerError(
             f"ptas: a grid of {m} x {m} pixels is too fine (at most {MAX_GRID} a side, "
-            f"eps >= {1 / MAX_GRID:g}): each pixel is a polygon to cut and solve"
+            f"eps >= {1 / MAX_GRID:g})"
         )
     return m
 
