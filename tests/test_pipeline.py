@@ -207,7 +207,10 @@ def test_settings_layers_later_win_and_none_is_skipped() -> None:
     assert (s.ghost, s.dt, s.seed) == (True, 0.5, 4)
     assert isinstance(s.frame_rate, float) and s.frame_rate == 20.0
     assert SimulationSettings.from_layers(s.to_dict()) == s
-    assert list(s.to_dict()) == [f.name for f in dataclasses.fields(SimulationSettings)]
+    # sight_range appears only when set (reports of unlimited sight stay as they were).
+    names = [f.name for f in dataclasses.fields(SimulationSettings)]
+    assert list(s.to_dict()) == [n for n in names if n != "sight_range"]
+    assert list(s.replace(sight_range=2.0).to_dict()) == names
     with pytest.raises(swarmsim.SimulationError, match="'dt' must be"):
         s.replace(dt=0)
     # A run's settings are not settings one can ask for.
@@ -215,7 +218,8 @@ def test_settings_layers_later_win_and_none_is_skipped() -> None:
     with pytest.raises(swarmsim.SimulationError, match="unknown simulation setting 'scenario_"):
         SimulationSettings.from_layers(run)
     assert RunSettings.from_layers(run.to_dict()) == run
-    assert run.get("radius") == 0.2 and run.get("dt", 1.0) == 1.0 and run.get("nope") is None
+    # SimulationSettings.get went on main (0b6af4e): the run's values are attributes.
+    assert run.radius == 0.2 and run.dt is None and not hasattr(run, "get")
 
 
 def test_no_ghost_overrides_the_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -33,7 +33,7 @@ def greedy(instance: Instance, metric: str = "geodesic") -> Schedule:
     pts = instance.positions
     n = instance.n_robots
     require_dense_matrix(n, "planner greedy", "use the cfa planner (a sparse spanner)")
-    m = make_metric(instance.domain, instance.radius, pts, metric)
+    m = make_metric(instance.domain, instance.radius, pts, metric, instance.sight_range)
     D = np.array(m.matrix(), dtype=np.float64)
     claimed = np.zeros(n, dtype=bool)
     claimed[list(instance.awake)] = True
