@@ -333,6 +333,12 @@ def distance_matrix(instance: Instance, metric: str = "geodesic") -> NDArray[np.
     >>> inst = swarmsim.Instance(dom, [(0.5, 2), (3.5, 2)])
     >>> float(swarmsim.distance_matrix(inst)[0, 1])  # around the square hole
     4.23606797749979
+
+    Raises
+    ------
+    MemoryBudgetError
+        The matrix and its work arrays would not fit the memory budget
+        (:mod:`swarmsim.memory`); checked before any work.
     """
     require_dense_matrix(
         instance.n_robots,

@@ -699,11 +699,19 @@ def test_explicit_robot_error_wins_over_generator(tmp_path: Path) -> None:
 def test_count_too_large_says_how_many_fit(tmp_path: Path, placement: str) -> None:
     # Centres live in an 8 x 8 square and must be 2 apart: at most 25 fit.
     text = SQUARE + f'[robots]\ncount = 100\nplacement = "{placement}"\nradius = 1.0\n'
+    # Refused either at once by the area bound (uniform, clusters: random packing jams) or
+    # after placing as many as fit (grid); either way the count it names is at most 25.
     err = fails(tmp_path, text)
-    check(err, "robots.count", r"cannot place 100 robots .* only \d+ fit")
-    m = re.search(r"only (\d+) fit", err.what)
+    check(err, "robots.count", r"100 robots .* (only \d+ fit|at most about \d+)")
+    m = re.search(r"only (\d+) fit|at most about (\d+)", err.what)
     assert m is not None
-    assert 1 <= int(m.group(1)) <= 25
+    if m.group(1) is not None:
+        assert 1 <= int(m.group(1)) <= 25
+    else:
+        # Discs of radius 1 about the centres lie in the 8 x 8 square grown by 1, of area
+        # 64 + 32 + pi; random sequential packing fills at most 0.5472 of it.
+        density = 1.0 if placement == "grid" else 0.5472
+        assert int(m.group(2)) == math.floor((96 + math.pi) * density / math.pi)
 
 
 def test_missing_file_names_the_file(tmp_path: Path) -> None:

@@ -68,7 +68,8 @@ from numpy.typing import NDArray
 
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
-from swarmsim.metrics import Metric, MetricCache
+from swarmsim.metrics import Metric, MetricCache, require_dense_matrix
+from swarmsim.planners.options import Option, integer
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Leg, Route, Schedule
 
@@ -360,7 +361,11 @@ def _check_limit(name: str, value: object) -> int:
     return int(value)
 
 
-@register("exact", options={"max_sleepers": MAX_SLEEPERS}, metrics=("geodesic",))
+@register(
+    "exact",
+    options={"max_sleepers": Option(MAX_SLEEPERS, integer(0, HARD_LIMIT))},
+    metrics=("geodesic",),
+)
 def exact(
     instance: Instance,
     metric: str = "geodesic",
@@ -418,6 +423,7 @@ def exact(
             f"time grows as 3^s): {how}, or use another planner"
         )
     pts = instance.positions
+    require_dense_matrix(instance.n_robots, "planner exact", "use the cfa planner")
     m = (metric_cache or MetricCache(instance.domain, instance.radius, metric)).get(pts)
     D = np.array(m.matrix(), dtype=np.float64)
     t0 = time.perf_counter()

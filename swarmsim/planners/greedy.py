@@ -25,7 +25,7 @@ import numpy as np
 
 from swarmsim.errors import PlannerError
 from swarmsim.instance import Instance
-from swarmsim.metrics import ContactMetric, MetricCache
+from swarmsim.metrics import ContactMetric, MetricCache, require_dense_matrix
 from swarmsim.planners.nearest import nearest_finder
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Leg, Route, Schedule
@@ -44,6 +44,9 @@ def greedy(
     """
     pts = instance.positions
     n = instance.n_robots
+    if metric != "geodesic":
+        # Under the visibility metric the nearest sleeper is found in the dense matrix.
+        require_dense_matrix(n, "planner greedy", "use the cfa planner (a sparse spanner)")
     cache = metric_cache or MetricCache(
         instance.domain, instance.radius, metric, instance.sight_range
     )

@@ -86,14 +86,19 @@ from swarmsim.instance import Instance
 from swarmsim.metrics import Metric, MetricCache, make_metric
 from swarmsim.planners.cfa import EdgeLegs, cfa_routes
 from swarmsim.planners.exact import HARD_LIMIT, MAX_SLEEPERS, _dp, _tree
+from swarmsim.planners.options import Option, boolean, choice, integer, number
 from swarmsim.planners.registry import register
 from swarmsim.schedule import Leg, Route, Schedule
 
-__all__ = ["PIXEL_STARTS", "Pixels", "grid_size", "pixelate", "ptas"]
+__all__ = ["MAX_GRID", "PIXEL_STARTS", "Pixels", "grid_size", "pixelate", "ptas"]
 
 log = logging.getLogger(__name__)
 
 PIXEL_STARTS = ("handoff", "after_tree")
+#: The finest grid, squares per side.  Only the occupied squares (at most one per robot) are
+#: ever cut, so the cost does not grow with it; the bound keeps the cell index ``i + m j``
+#: far inside int64 and the square's side far above rounding.
+MAX_GRID = 1_000_000
 
 
 def grid_size(eps: Any = 0.5, grid: Any = None) -> int:
@@ -107,7 +112,7 @@ def grid_size(eps: Any = 0.5, grid: Any = None) -> int:
     if grid is not None:
         if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or grid < 1:
             raise PlannerError(f"ptas option grid must be an integer >= 1, got {grid!r}")
-        return int(grid)
+        return _bounded(int(grid))
     if (
         isinstance(eps, bool)
         or not isinstance(eps, (int, float, np.integer, np.floating))
@@ -116,7 +121,16 @@ def grid_size(eps: Any = 0.5, grid: Any = None) -> int:
     ):
         raise PlannerError(f"ptas option eps must be a number > 0, got {eps!r}")
     # A hair of slack so that eps = 1/3 (rounded) still gives 3.
-    return max(1, math.ceil(1.0 / float(eps) - 1e-9))
+    return _bounded(max(1, math.ceil(min(1.0 / float(eps), MAX_GRID + 1.0) - 1e-9)))
+
+
+def _bounded(m: int) -> int:
+    if m > MAX_GRID:
+        raise PlannerError(
+            f"ptas: a grid of {m} x {m} pixels is too fine (at most {MAX_GRID} a side, "
+            f"eps >= {1 / MAX_GRID:g})"
+        )
+    return m
 
 
 @dataclass(frozen=True)
@@ -204,12 +218,12 @@ def pixelate(domain: Domain, points: NDArray[np.float64], m: int) -> Pixels:
 @register(
     "ptas",
     options={
-        "eps": 0.5,
-        "grid": None,
-        "max_exact": MAX_SLEEPERS,
-        "spanner": "vrw",
-        "return_home": True,
-        "pixel_start": "handoff",
+        "eps": Option(0.5, number(0.0, exclusive_minimum=True)),
+        "grid": Option(None, integer(1, MAX_GRID, nullable=True)),
+        "max_exact": Option(MAX_SLEEPERS, integer(0, HARD_LIMIT)),
+        "spanner": Option("vrw", choice(*SPANNER_KINDS)),
+        "return_home": Option(True, boolean()),
+        "pixel_start": Option("handoff", choice(*PIXEL_STARTS)),
     },
 )
 def ptas(

@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from PIL import GifImagePlugin, Image
 
 from swarmsim.errors import RenderError
-from swarmsim.io import OutputError, atomic_output
+from swarmsim.io import OutputError, output_file, signals_held
 from swarmsim.render.frames import FrameRenderer, check_recording
 from swarmsim.render.options import parse_size, positive
 from swarmsim.render.outputs import check_output
@@ -48,6 +48,7 @@ from swarmsim.simulation.recording import Recording
 __all__ = [
     "EXTENSIONS",
     "GIF_MAX_FPS",
+    "MAX_FRAMES",
     "gif_delays",
     "gif_frame_rate",
     "video_times",
@@ -58,6 +59,8 @@ log = logging.getLogger(__name__)
 
 #: Output types by extension.
 EXTENSIONS = (".mp4", ".gif")
+#: The most frames a video may have (over 9 hours at 30 fps).
+MAX_FRAMES = 1_000_000
 #: Default video length when no speed-up is given, in seconds.
 DEFAULT_LENGTH = 10.0
 #: The GIF palette index of transparent ("unchanged") pixels in delta frames.
@@ -105,12 +108,26 @@ def video_times(
 
     ``speedup`` is in simulated time units per video second; None: the run in about
     :data:`DEFAULT_LENGTH` seconds.  The last time is the recording's end.
+
+    Raises
+    ------
+    RenderError
+        Times that are not finite, or a video of more than :data:`MAX_FRAMES` frames
+        (refused before any frame is drawn; a larger ``speedup`` shortens it).
     """
     t0, t1 = float(times[0]), float(times[-1])
     span = t1 - t0
+    if not (math.isfinite(t0) and math.isfinite(t1)):
+        raise RenderError(f"the recording's times are not finite ({t0!r} to {t1!r})")
     if speedup is None:
         speedup = span / DEFAULT_LENGTH if span > 0 else 1.0
-    n = math.floor(span / speedup * fps + 1e-9) + 1
+    frames = span / speedup * fps
+    if not frames < MAX_FRAMES:
+        raise RenderError(
+            f"the video would have {frames:.3g} frames (at most {MAX_FRAMES}): "
+            f"raise --speedup above {span * fps / MAX_FRAMES:.3g} time units per second"
+        )
+    n = math.floor(frames + 1e-9) + 1
     ts = t0 + np.arange(n, dtype=np.float64) * (speedup / fps)
     if ts[-1] < t1 - 1e-12 * max(1.0, abs(t1)):
         ts = np.append(ts, t1)  # end on the last recorded picture
@@ -233,7 +250,7 @@ def _encode(
     """
     bar = _progress(len(ts), progress, out.name)
     try:
-        with atomic_output(out) as tmp:
+        with output_file(out) as tmp:
             frames = renderer.frames(ts)
             if out.suffix.lower() == ".mp4":
                 written = _write_mp4(tmp, frames, size, fps, round(hold * fps), bar)
@@ -314,14 +331,24 @@ def _write_mp4(
     )
 
     def send(frame: Any) -> None:
+        # A signal must not land inside the writer: its clean-up would flush the part of
+        # the frame left in the pipe's buffer to ffmpeg (which then complains on stderr, or
+        # blocks on a full pipe).  Held back here, it arrives between two frames.
         try:
-            writer.send(frame)
+            with signals_held():
+                writer.send(frame)
         except (OSError, RuntimeError) as exc:
             raise OutputError(f"{tmp}: ffmpeg failed: {exc}") from None
 
     n = 0
+    proc: Any = None
     try:
-        send(None)
+        try:  # starts ffmpeg (not with signals held: ffmpeg would inherit the mask)
+            writer.send(None)
+        except (OSError, RuntimeError) as exc:
+            raise OutputError(f"{tmp}: cannot start ffmpeg: {exc}") from None
+        frame_ = getattr(writer, "gi_frame", None)
+        proc = frame_.f_locals.get("p") if frame_ is not None else None
         last: NDArray[np.uint8] | None = None
         for frame in frames:
             send(frame)
@@ -332,14 +359,42 @@ def _write_mp4(
             send(last)
             n += 1
     except BaseException:
-        with contextlib.suppress(Exception):
-            writer.close()
+        _kill_encoder(writer, proc)
         raise
     try:
-        writer.close()
+        writer.close()  # ffmpeg finishes the file; a signal meanwhile kills it
     except (OSError, RuntimeError) as exc:
         raise OutputError(f"{tmp}: ffmpeg failed: {exc}") from None
+    except BaseException:
+        _kill_encoder(writer, proc)
+        raise
     return n
+
+
+class _EncoderAborted(BaseException):
+    """Thrown into imageio-ffmpeg's writer: a BaseException makes it kill ffmpeg at once
+    (an Exception or a plain close would let ffmpeg finish the file first)."""
+
+
+def _kill_encoder(writer: Any, proc: Any) -> None:
+    """End the ffmpeg process ``proc`` behind ``writer`` now and reap it, so none outlives
+    the run (a killed ffmpeg must be gone before the caller removes its half-written file).
+
+    ``proc`` is the writer generator's local ``p``, read when it started ffmpeg.  It is
+    killed *before* the generator is closed: the generator's own clean-up would first close
+    ffmpeg's stdin, flushing a partial frame to it.  Its stdin is closed here after the
+    kill, so the buffered bytes are dropped (a flush to the dead pipe fails, and is
+    ignored) instead of being flushed when the pipe object is collected.
+    """
+    if proc is not None and hasattr(proc, "wait"):
+        with contextlib.suppress(Exception):
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait(timeout=10)
+        with contextlib.suppress(Exception):
+            proc.stdin.close()
+    with contextlib.suppress(BaseException):
+        writer.throw(_EncoderAborted())
 
 
 # -- GIF --------------------------------------------------------------------------------
