@@ -17,6 +17,8 @@ for :meth:`~swarmsim.simulation.Recording.report`).
 ``planned_makespan_all``, ``executed_makespan_all``   the same over all robots (Steiner too)
 ``never_woken``            robot indices
 ``stuck``                  robot indices (no progress for ``stuck_time`` at the end)
+``stuck_at``               per stuck robot: ``robot``, ``position``, ``since`` (last progress),
+                           ``target`` of its leg, ``blocked_by`` (robots touching it), ``wall``
 ``wall_penetrations``      steps in which a disc overlapped a wall by more than 10% of r
 ``max_wall_penetration``   deepest overlap, as a fraction of r
 ``opportunistic_wakes``    robots woken by someone other than their planned waker
@@ -51,7 +53,7 @@ from swarmsim.errors import ReportError, SwarmsimError
 from swarmsim.io import jsonable
 from swarmsim.schedule import NOBODY, Schedule
 from swarmsim.simulation.settings import TRIGGERS, RunSettings
-from swarmsim.simulation.stats import RunStats
+from swarmsim.simulation.stats import RunStats, StuckRobot
 
 __all__ = [
     "FORMAT",
@@ -245,6 +247,7 @@ class Report:
     executed_makespan_all: float | None
     never_woken: tuple[int, ...]
     stuck: tuple[int, ...]
+    stuck_at: tuple[StuckRobot, ...]
     wall_penetrations: int
     max_wall_penetration: float | None
     opportunistic_wakes: tuple[int, ...]
@@ -310,6 +313,8 @@ class Report:
                 executed_makespan_all=_opt_float(data["executed_makespan_all"]),
                 never_woken=tuple(int(i) for i in data["never_woken"]),
                 stuck=tuple(int(i) for i in data["stuck"]),
+                # Reports written before ``stuck_at`` existed have none.
+                stuck_at=tuple(StuckRobot.from_dict(r) for r in data.get("stuck_at", ())),
                 wall_penetrations=int(data["wall_penetrations"]),
                 max_wall_penetration=_opt_float(data["max_wall_penetration"]),
                 opportunistic_wakes=tuple(int(i) for i in data["opportunistic_wakes"]),
@@ -421,6 +426,7 @@ def build_report(run: RunOutcome) -> Report:
         executed_makespan_all=_num(float(executed.max())) if m else 0.0,
         never_woken=tuple(i for i in range(m) if not math.isfinite(executed[i])),
         stuck=tuple(int(i) for i in np.flatnonzero(run.stuck)),
+        stuck_at=stats.stuck_at if stats is not None else (),
         wall_penetrations=stats.wall_penetrations if stats is not None else 0,
         max_wall_penetration=stats.max_wall_penetration if stats is not None else None,
         opportunistic_wakes=tuple(r.index for r in robots if r.opportunistic),
@@ -458,6 +464,14 @@ def _indices(xs: Sequence[int], limit: int = 8) -> str:
     return f"{len(xs)} ({shown}{' ...' if len(xs) > limit else ''})"
 
 
+def _stalls(stuck_at: Sequence[StuckRobot], limit: int = 3) -> list[tuple[str, str]]:
+    """Rows under "stuck": where the first few stuck robots are and what holds them."""
+    rows = [("", s.describe()) for s in stuck_at[:limit]]
+    if len(stuck_at) > limit:
+        rows.append(("", f"... and {len(stuck_at) - limit} more"))
+    return rows
+
+
 def summary_table(report: Report) -> str:
     """A short human-readable table of a report (planned vs executed and what went wrong)."""
     rad = report.radius
@@ -479,6 +493,7 @@ def summary_table(report: Report) -> str:
         ("ratio", _fmt(report.makespan_ratio, ".4f")),
         ("never woken", _indices(report.never_woken)),
         ("stuck", _indices(report.stuck)),
+        *_stalls(report.stuck_at),
         ("wall penetrations", str(report.wall_penetrations)),
         ("opportunistic wakes", _indices(report.opportunistic_wakes)),
     ]

@@ -641,6 +641,16 @@ class Controller:
         )
         return ids, d
 
+    @property
+    def carrots(self) -> NDArray[np.float64]:
+        """The points the active robots were last steered for, shape (A, 2), float64."""
+        return self._carrot
+
+    def astray(self) -> NDArray[np.int64]:
+        """Active slots whose command is not along their path, shape (K,), int64: robots
+        off their path, and robots going round another disc."""
+        return np.flatnonzero(~self.on | (self.hold != 0))
+
     def advance(
         self,
         pos: NDArray[np.float64],

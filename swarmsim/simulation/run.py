@@ -44,8 +44,9 @@ from swarmsim.simulation.radius import (
 )
 from swarmsim.simulation.recording import Recording
 from swarmsim.simulation.settings import RunSettings, SimulationSettings
-from swarmsim.simulation.stats import RunStats
+from swarmsim.simulation.stats import RunStats, StuckRobot
 from swarmsim.simulation.triggers import CONTACT, Trigger, event_points
+from swarmsim.simulation.walls import WallGuard
 from swarmsim.simulation.world import World
 
 __all__ = [
@@ -158,7 +159,7 @@ def prepare(
     v = inst.speed
     diag = inst.domain.diagonal
     kind = asked.trigger or ("sight" if sched.metric == "visibility" else "contact")
-    step = asked.dt if asked.dt is not None else r_sim / (4.0 * v)
+    step = asked.dt if asked.dt is not None else r_sim / ((4.0 if asked.ghost else 8.0) * v)
     stuck_t = (
         asked.stuck_time if asked.stuck_time is not None else max(50.0 * step, 0.02 * diag / v)
     )
@@ -250,6 +251,10 @@ class Simulation:
             tol=float(_resolved(settings.path_tolerance, "path_tolerance")),
             catch_up=settings.catch_up,
             host=self,
+        )
+        # Commands of robots that left their path: round walls, never into one.
+        self.guard = WallGuard(
+            inst.domain.free_space(self.r), self.world.seg_a, self.world.seg_b, self.r, self.dt
         )
         self.awake = awake0.copy()
         self.n_awake = int(awake0.sum())
@@ -463,6 +468,7 @@ class Simulation:
         ids, cmd = ctrl.command(ahead, tau)
         if self._noise > 0 and len(ids):
             cmd = cmd + self.rng.normal(0.0, self._noise, cmd.shape)
+        cmd = self.guard.command(ids, ctrl.astray(), ahead, cmd, ctrl.carrots)
         # Unit masses: the force that makes the velocity the command (zero for awake
         # robots without one); kinematic (sleeping) bodies ignore forces.
         world.drive(self._vel, ctrl.flat_ids, cmd)
@@ -501,9 +507,11 @@ class Simulation:
             frames.append(self._pos.copy())
             frames_t.append(t)
         stuck_mask = np.zeros(self.m, dtype=bool)
+        stuck_at: tuple[StuckRobot, ...] = ()
         if ctrl.n_active:
             stuck_now = (t + dt - ctrl.anchor_t) > self.stuck_time
             stuck_mask[ctrl.ids[stuck_now]] = True
+            stuck_at = self._stuck_at(np.flatnonzero(stuck_now))
         reason = self.reason or "stopped"
         log.info(
             "simulated %d steps (%.2f time units) in %.2f s: %.0f steps/s; %s",
@@ -525,6 +533,7 @@ class Simulation:
             max_wall_penetration=self._deepest / self.r,
             skipped_legs=tuple(ctrl.skipped.tolist()),
             versions={"swarmsim": __version__, "pymunk": pymunk.version},
+            stuck_at=stuck_at,
         )
         return Recording(
             times=np.array(frames_t),
@@ -538,6 +547,30 @@ class Simulation:
             settings=self.settings,
             stats=stats,
         )
+
+    def _stuck_at(self, slots: NDArray[np.int64]) -> tuple[StuckRobot, ...]:
+        """Where the robots in these active ``slots`` are, and what they touch."""
+        ctrl, world = self.ctrl, self.world
+        touching: dict[int, set[int]] = {}
+        for a, b in world.robot_pairs:
+            touching.setdefault(a, set()).add(b)
+            touching.setdefault(b, set()).add(a)
+        on_wall = {i for i, _ in world.wall_pairs}
+        out = []
+        for k in slots.tolist():
+            i = int(ctrl.ids[k])
+            leg = int(ctrl.leg_cur[i])
+            out.append(
+                StuckRobot(
+                    robot=i,
+                    position=(float(self._pos[i, 0]), float(self._pos[i, 1])),
+                    since=float(ctrl.anchor_t[k]),
+                    target=int(self.routes.leg_target[leg]) if leg >= 0 else NOBODY,
+                    blocked_by=tuple(touching.get(i, ())),
+                    wall=i in on_wall,
+                )
+            )
+        return tuple(out)
 
     def _physical_checks(self, ahead: NDArray[np.float64], tau: float) -> None:
         """Barrier arrivals and (sight) robots off their path, at the predicted positions."""

@@ -74,7 +74,9 @@ class SimulationSettings:
         Awake robots pass through each other (and through sleeping ones; touching still
         triggers); walls still collide.  Default False.
     dt : float or None
-        Physics step.  None: a robot moves a quarter of its radius per step.
+        Physics step.  None: a robot moves an eighth of its radius per step, a quarter in
+        ghost mode (robots that collide with each other need the finer step: a disc pushed
+        by another moves up to a step's length towards a wall before pymunk sees the wall).
     frame_rate : float
         Recorded frames per time unit (independent of ``dt``).  Default 20.
     time_limit : float or None

@@ -17,7 +17,7 @@ from typing import Any
 
 from swarmsim.errors import RecordingError
 
-__all__ = ["END_REASONS", "RunStats"]
+__all__ = ["END_REASONS", "RunStats", "StuckRobot"]
 
 #: Why a run ended (``"stopped"``: a recording taken before the end).
 END_REASONS = (
@@ -28,6 +28,76 @@ END_REASONS = (
     "every moving robot stuck",
     "stopped",
 )
+
+
+@dataclass(frozen=True)
+class StuckRobot:
+    """Where a stuck robot is, and what holds it.
+
+    Attributes
+    ----------
+    robot : int
+    position : tuple of float
+        Its centre at the end of the run.
+    since : float
+        The time of its last progress along its route.
+    target : int
+        The target of the leg it is on (:data:`~swarmsim.schedule.NOBODY` on a move leg).
+    blocked_by : tuple of int
+        The robots touching it at the end, in increasing order.
+    wall : bool
+        Whether it touches a wall at the end.
+    """
+
+    robot: int
+    position: tuple[float, float]
+    since: float
+    target: int
+    blocked_by: tuple[int, ...]
+    wall: bool
+
+    def __post_init__(self) -> None:
+        x, y = self.position
+        object.__setattr__(self, "position", (float(x), float(y)))
+        object.__setattr__(self, "blocked_by", tuple(sorted(int(j) for j in self.blocked_by)))
+
+    def to_dict(self) -> dict[str, Any]:
+        """As a JSON-able dict (one entry of ``stuck_at``)."""
+        return {
+            "robot": self.robot,
+            "position": list(self.position),
+            "since": self.since,
+            "target": self.target,
+            "blocked_by": list(self.blocked_by),
+            "wall": self.wall,
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> StuckRobot:
+        """Read :meth:`to_dict` back (raises ``KeyError``, ``TypeError`` or ``ValueError``)."""
+        x, y = data["position"]
+        since = float(data["since"])
+        if not (math.isfinite(float(x)) and math.isfinite(float(y)) and math.isfinite(since)):
+            raise ValueError("stuck_at: position and since must be finite")
+        return cls(
+            robot=_whole(data["robot"]),
+            position=(float(x), float(y)),
+            since=since,
+            target=_whole(data["target"]),
+            blocked_by=tuple(_whole(j) for j in data["blocked_by"]),
+            wall=bool(data["wall"]),
+        )
+
+    def describe(self) -> str:
+        """One line: ``robot 0 at (12.1, 5.83) since t = 31.2, on its way to 4, ...``."""
+        x, y = self.position
+        what = [f"robot {self.robot} at ({x:.4g}, {y:.4g}) since t = {self.since:.4g}"]
+        what.append(f"on its way to {self.target}" if self.target >= 0 else "on a move leg")
+        if self.wall:
+            what.append("against a wall")
+        if self.blocked_by:
+            what.append("touching " + ", ".join(map(str, self.blocked_by)))
+        return ", ".join(what)
 
 
 @dataclass(frozen=True)
@@ -51,6 +121,8 @@ class RunStats:
         already awake.
     versions : Mapping[str, str]
         ``swarmsim`` and ``pymunk`` versions, read-only.
+    stuck_at : tuple of StuckRobot
+        Where each robot stuck at the end is and what touches it, in robot order.
     """
 
     steps: int
@@ -60,8 +132,10 @@ class RunStats:
     max_wall_penetration: float
     skipped_legs: tuple[int, ...]
     versions: Mapping[str, str] = field(default_factory=dict)
+    stuck_at: tuple[StuckRobot, ...] = ()
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "stuck_at", tuple(self.stuck_at))
         object.__setattr__(self, "skipped_legs", tuple(int(k) for k in self.skipped_legs))
         object.__setattr__(
             self, "versions", MappingProxyType({str(k): str(v) for k, v in self.versions.items()})
@@ -85,6 +159,7 @@ class RunStats:
             "max_wall_penetration": self.max_wall_penetration,
             "skipped_legs": list(self.skipped_legs),
             "versions": dict(self.versions),
+            "stuck_at": [r.to_dict() for r in self.stuck_at],
         }
 
     @classmethod
@@ -98,8 +173,9 @@ class RunStats:
         """
         names = ("steps", "end_time", "end_reason", "wall_penetrations",
                  "max_wall_penetration", "skipped_legs", "versions")  # fmt: skip
+        # ``stuck_at`` came later: recordings written before it have none.
         missing = [k for k in names if k not in data]
-        extra = sorted(set(data) - set(names))
+        extra = sorted(set(data) - {*names, "stuck_at"})
         if missing or extra:
             what = f"missing {', '.join(missing)}" if missing else f"unknown {', '.join(extra)}"
             raise RecordingError(f"stats: {what}")
@@ -112,8 +188,9 @@ class RunStats:
                 max_wall_penetration=float(data["max_wall_penetration"]),
                 skipped_legs=tuple(_whole(k) for k in data["skipped_legs"]),
                 versions=dict(data["versions"]),
+                stuck_at=tuple(StuckRobot.from_dict(r) for r in data.get("stuck_at", ())),
             )
-        except (TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError) as exc:
             raise RecordingError(f"stats: {exc}") from None
         if not math.isfinite(stats.end_time):
             raise RecordingError("stats: end_time must be finite")

@@ -50,6 +50,7 @@ AWAKE, ASLEEP, WALL = 1, 2, 3
 _WALL_CAT = 0b01
 _ROBOT_CAT = 0b10
 _GHOST_GROUP = 1
+_OVERLAP_RESOLVED_PER_STEP = 0.1
 _ALL = pymunk.ShapeFilter.ALL_MASKS()
 _POS_VEL = pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.VELOCITY
 _NO_PAIRS = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
@@ -114,6 +115,11 @@ class World:
         # Overlap tolerated before the solver pushes discs apart: a small fraction of r (the
         # default 0.1 is absolute and would allow deep penetration of small discs).
         space.collision_slop = 0.005 * self.radius
+        # Overlap left after one second, as pymunk counts it: 10% of an overlap is resolved
+        # per *step*, whatever dt is.  pymunk's default (10% per 1/60 s) resolves most of
+        # an overlap in one step at large dt, and the disc pushed apart that fast is driven
+        # into the wall behind it; per step, the physics is also the same at every scale.
+        space.collision_bias = (1.0 - _OVERLAP_RESOLVED_PER_STEP) ** (1.0 / self.dt)
         self.space = space
         self._add_walls(domain)
         self._add_robots(positions, awake)
