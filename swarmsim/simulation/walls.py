@@ -22,8 +22,6 @@ or physical mode without crowding) are unchanged bit for bit.
 
 from __future__ import annotations
 
-import logging
-
 import numpy as np
 import shapely
 from numpy.typing import NDArray
@@ -34,10 +32,6 @@ from swarmsim.geometry.visibility import segments_visible
 
 __all__ = ["WallGuard"]
 
-log = logging.getLogger(__name__)
-
-# A point this close to the free space (relative to r) counts as in it for the detour.
-_SNAP = 1e-9
 # Passes of the wall limits before a robot still pressing into a wall is stopped.
 _PASSES = 4
 
@@ -158,12 +152,8 @@ class WallGuard:
         if not out.any():
             return p
         q = p.copy()
-        lines = shapely.shortest_line(poly, pts[out])
-        q[out] = shapely.get_coordinates(lines)[0::2]
-        # Snap a hair inwards is not needed: the nearest point lies on the boundary, which
-        # the closed free space contains.
-        near = np.hypot(*(q[out] - p[out]).T) <= _SNAP * self.r
-        q[np.flatnonzero(out)[near]] = p[out][near]
+        # The nearest point lies on the boundary, which the closed free space contains.
+        q[out] = shapely.get_coordinates(shapely.shortest_line(poly, pts[out]))[0::2]
         return q
 
     def _near_walls(
