@@ -221,14 +221,19 @@ def _run_args(p: argparse.ArgumentParser) -> None:
         metavar="PATH",
         help="write the Report JSON here ('-': stdout; default renders/<scenario>-report.json)",
     )
-    p.add_argument("--recording", metavar="PATH", help="save the Recording (.npz) here")
+    p.add_argument(
+        "--recording",
+        metavar="PATH",
+        help="save the Recording (.npz) here (its frames written as the run makes them)",
+    )
     p.add_argument("--seed", type=int, help="simulation seed (default: [simulation].seed or 0)")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     _video_args(p, "renders/<scenario>")
     p.add_argument(
         "--no-render",
         action="store_true",
-        help="write no video and no plot (the report only where --report says)",
+        help="write no video and no plot (the report only where --report says); without "
+        "--recording no frames are kept at all",
     )
     p.add_argument(
         "-O",
@@ -323,13 +328,13 @@ def _run(args: argparse.Namespace) -> int:
         metric=args.metric,
         options=_options(args.option),
         settings=_options(args.set),
+        recording=args.recording,
+        frames=video is not None,
         trigger=args.trigger,
         ghost=args.ghost,
         seed=args.seed,
     )
     rec, report = result.recording, result.report.to_dict()
-    if args.recording:
-        rec.save(args.recording)
     if args.report:
         write_json(args.report, report)
         if args.report == "-":

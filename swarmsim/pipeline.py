@@ -285,6 +285,8 @@ def run_scenario(
     metric: str | None = None,
     options: Mapping[str, Any] | None = None,
     settings: Mapping[str, Any] | SimulationSettings | None = None,
+    recording: str | os.PathLike[str] | None = None,
+    frames: bool = True,
     **overrides: Any,
 ) -> RunResult:
     """Plan a scenario, execute the plan in physics, and report planned versus executed.
@@ -298,6 +300,11 @@ def run_scenario(
         Simulation settings over the scenario's ``[simulation]`` table: a mapping changes
         the settings it names, a SimulationSettings replaces every value it holds
         (defaults included; None values skipped).
+    recording : path-like, optional
+        Write the Recording file here, its frames streamed to disk as the run makes them
+        (:func:`swarmsim.simulation.run.prepare`).
+    frames : bool
+        Keep frames in memory (default); False keeps only what the report needs.
     **overrides
         Single simulation settings over both (``ghost=True``, ``seed=3``); None values
         are skipped.
@@ -312,6 +319,8 @@ def run_scenario(
         An unknown or bad setting (before anything is planned), or discs that do not fit.
     ScenarioError, PlannerError, ScheduleError
         As :func:`plan_scenario`.
+    RecordingError
+        ``recording`` cannot be written there (before anything is simulated).
 
     Examples
     --------
@@ -326,13 +335,13 @@ def run_scenario(
     inst = sc.instance
     rad = simulation_radius(inst, asked.radius) if inst.radius == 0 else None
     planned = _plan(sc, choice, rad)
-    recording = simulate(inst, planned.schedule, settings=asked)
+    rec = simulate(inst, planned.schedule, settings=asked, recording=recording, frames=frames)
     return RunResult(
         scenario=sc,
         instance=planned.instance,
-        schedule=recording.schedule,
-        recording=recording,
-        report=build_report(recording),
+        schedule=rec.schedule,
+        recording=rec,
+        report=build_report(rec),
         choice=choice,
     )
 

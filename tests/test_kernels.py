@@ -256,3 +256,57 @@ def test_kernels_read_the_routes_layout(seed: int, n_legs: int) -> None:
     assert n_off == 8 and not on_out.any()
     np.testing.assert_allclose(e2, 0.25, rtol=1e-9)
     np.testing.assert_allclose(prog[moving], s[moving], rtol=0, atol=1e-9)
+
+
+@settings(max_examples=100, deadline=None)
+@given(SEEDS, st.integers(1, 30), st.integers(0, 3))
+def test_gather_state_matches_numpy(seed: int, m: int, n_static: int) -> None:
+    rng = np.random.default_rng(seed)
+    n_dyn = int(rng.integers(0, m + 1))
+    record_robot = np.full(m, -1, dtype=np.int64)
+    record_robot[:n_dyn] = rng.permutation(m)[:n_dyn]
+    records = rng.normal(0.0, 5.0, (n_dyn + n_static, 4))
+    dt = float(rng.uniform(0.001, 0.1))
+    before = rng.normal(0.0, 5.0, (3, m, 2))
+    pos, vel, ahead = (b.copy() for b in before)
+    kernels.gather_state(records, record_robot, n_dyn, dt, pos, vel, ahead)
+    want = [b.copy() for b in before]
+    rows = record_robot[:n_dyn]
+    want[0][rows] = records[:n_dyn, :2]
+    want[1][rows] = records[:n_dyn, 2:]
+    # The predicted position as the loop computed it before: pos + vel * dt, whole arrays.
+    full = want[0] + want[1] * dt
+    want[2][rows] = full[rows]
+    for got, ref in zip((pos, vel, ahead), want, strict=True):
+        np.testing.assert_array_equal(got, ref)
+
+
+@settings(max_examples=100, deadline=None)
+@given(SEEDS, st.integers(1, 30), st.booleans())
+def test_drive_forces_match_numpy(seed: int, m: int, dense: bool) -> None:
+    rng = np.random.default_rng(seed)
+    # The awake robots in wake order; some of them commanded (all of them when dense).
+    n_dyn = m if dense else int(rng.integers(0, m + 1))
+    record_robot = np.full(m, -1, dtype=np.int64)
+    record_robot[:n_dyn] = rng.permutation(m)[:n_dyn]
+    awake = np.sort(record_robot[:n_dyn])
+    active = awake if dense else awake[rng.random(len(awake)) < 0.6]
+    slot = np.full(m, -1, dtype=np.int64)
+    slot[active] = np.arange(len(active))
+    cmd = rng.normal(0.0, 2.0, (len(active), 2))
+    records = rng.normal(0.0, 2.0, (n_dyn + 1, 4))
+    inv = 1.0 / float(rng.uniform(0.001, 0.1))
+    out = np.full((m + 1, 2), np.nan)
+    kernels.drive_forces(records, record_robot, n_dyn, slot, cmd, inv, dense, out)
+    # The numpy formulation of World.drive before the batch visited awake robots only:
+    # velocities of every robot by index, the commands scattered by raveled index.
+    vel = np.zeros((m, 2))
+    vel[record_robot[:n_dyn]] = records[:n_dyn, 2:]
+    if dense:
+        force = (cmd - vel) * inv
+    else:
+        force = vel * -inv
+        flat = np.stack([2 * active, 2 * active + 1], axis=1).ravel()
+        force.reshape(-1)[flat] += cmd.reshape(-1) * inv
+    np.testing.assert_array_equal(out[:n_dyn], force[record_robot[:n_dyn]])
+    assert np.isnan(out[n_dyn:]).all()  # nothing written past the awake robots' records

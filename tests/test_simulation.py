@@ -480,3 +480,104 @@ def test_cli_run_writes_report_and_recording(
     assert rep["ghost"] is True and rep["planner"] == "cfa"
     assert rep == json.loads(json.dumps(Recording.load(rec_path).report()))
     assert math.isclose(rep["planned_makespan"], rep["executed_makespan"], rel_tol=0.05)
+
+
+# -- frames in bounded memory -------------------------------------------------------------
+
+
+def _patrol(n: int = 12, laps: int = 40) -> tuple[swarmsim.Instance, Schedule]:
+    """Robot 0 wakes robot 1 at once; every robot then walks back and forth ``laps`` times."""
+    w = 3.0 * n + 4.0
+    dom = swarmsim.Domain([(0, 0), (w, 0), (w, 10), (0, 10)])
+    pos = np.column_stack([np.arange(n) * 3.0 + 2.0, np.full(n, 5.0)])
+    pos[1] = pos[0] + np.array([0.6, 0.0])
+    inst = swarmsim.Instance(dom, pos, awake=tuple(i for i in range(n) if i != 1), radius=0.3)
+    routes = []
+    for i in range(n):
+        home = pos[i]
+        away = home + np.array([0.0, 3.0 if i % 2 else -3.0])
+        legs = [Leg(1, [home, home])] if i == 0 else []
+        for _ in range(laps):
+            legs += [Leg(None, [home, away]), Leg(None, [away, home])]
+        routes.append(Route(i, tuple(legs)))
+    sched = Schedule.from_routes(
+        planner="hand",
+        metric="geodesic",
+        robots=pos,
+        steiner=[False] * n,
+        awake=inst.awake,
+        radius=0.3,
+        speed=1.0,
+        routes=routes,
+    )
+    swarmsim.verify(sched, inst)
+    return inst, sched
+
+
+def test_frames_streamed_to_a_file_equal_the_frames_in_memory(tmp_path: Path) -> None:
+    inst, sched = _patrol(laps=3)
+    opts = {"ghost": True, "finish_routes": True, "frame_rate": 10.0, "time_limit": 30.0}
+    in_memory = simulate(inst, sched, **opts)
+    path = tmp_path / "run.npz"
+    streamed = simulate(inst, sched, recording=path, **opts)
+    assert isinstance(streamed.positions, np.memmap)  # read from the file just written
+    assert streamed.positions.dtype == np.float32 == in_memory.positions.dtype
+    np.testing.assert_array_equal(streamed.positions, in_memory.positions)
+    np.testing.assert_array_equal(streamed.times, in_memory.times)
+    assert json.dumps(streamed.report()) == json.dumps(in_memory.report())
+    back = Recording.load(path)
+    assert isinstance(back.positions, np.memmap)
+    np.testing.assert_array_equal(back.positions, in_memory.positions)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]  # no temporary left
+    # The frames are the motion: every frame is where the robots are at its time
+    # (float32), with robot 5 walking its patrol at unit speed.
+    t = in_memory.times
+    y = in_memory.positions[:, 5, 1].astype(np.float64)
+    first_lap = t <= 3.0
+    np.testing.assert_allclose(y[first_lap], 5.0 + t[first_lap], atol=0.3 + 1e-5)
+
+
+def test_frame_buffer_grows_without_changing_the_frames() -> None:
+    inst, sched = _patrol(laps=3)
+    opts = {"ghost": True, "finish_routes": True, "frame_rate": 10.0, "time_limit": 30.0}
+    whole = simulate(inst, sched, **opts)
+    from swarmsim.simulation.recording import FrameBuffer
+    from swarmsim.simulation.run import Simulation, prepare
+
+    small = prepare(inst, sched, **opts)
+    grown = Simulation(small.inst, small.sched, small.settings, frames=FrameBuffer(12, 2))
+    rec = grown.execute()
+    assert rec.n_frames == whole.n_frames > 8  # the buffer of 2 frames doubled three times
+    np.testing.assert_array_equal(rec.positions, whole.positions)
+
+
+def test_no_frames_keeps_what_the_report_needs() -> None:
+    inst, _ = _shipped("office")
+    sched = _plan("office", "cfa", "geodesic")
+    full = simulate(inst, sched)
+    bare = simulate(inst, sched, frames=False)
+    assert bare.n_frames == 0 and bare.positions.shape == (0, sched.n_robots, 2)
+    assert json.dumps(bare.report()) == json.dumps(full.report())
+
+
+@pytest.mark.parametrize("where", ["none", "file"])
+def test_peak_memory_does_not_grow_with_the_run(tmp_path: Path, where: str) -> None:
+    import tracemalloc
+
+    inst, sched = _patrol(n=40, laps=200)
+
+    def peak(limit: float) -> int:
+        opts = {"ghost": True, "finish_routes": True, "time_limit": limit}
+        out = {"recording": tmp_path / f"{limit}.npz"} if where == "file" else {"frames": False}
+        tracemalloc.start()
+        try:
+            rec = simulate(inst, sched, **opts, **out)
+            return tracemalloc.get_traced_memory()[1]
+        finally:
+            tracemalloc.stop()
+            assert rec.stats is not None and rec.stats.end_reason == "time limit"
+
+    short, long = peak(20.0), peak(120.0)
+    # 100 more time units make 2,000 more frames of 40 robots: 640 kB in float32, 1.3 MB in
+    # float64; the peak may not grow by a tenth of that.
+    assert long - short < 64_000, (short, long)

@@ -11,6 +11,7 @@ recordings (the renderer) need no physics engine.
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING, Any
 
 from swarmsim.errors import RecordingError, SimulationError
@@ -34,14 +35,23 @@ __all__ = [
 ]
 
 
-def simulate(instance: Instance, schedule: Schedule, **settings: Any) -> Recording:
+def simulate(
+    instance: Instance,
+    schedule: Schedule,
+    *,
+    recording: str | os.PathLike[str] | None = None,
+    frames: bool = True,
+    **settings: Any,
+) -> Recording:
     """Execute ``schedule`` on ``instance`` in pymunk; see :func:`swarmsim.simulation.run.simulate`.
 
     Keyword arguments: the fields of :class:`SimulationSettings` (``trigger``, ``ghost``,
     ``dt``, ``frame_rate``, ``time_limit``, ``radius``, ``seed``, ``stuck_time``,
     ``noise``, ``catch_up``, ``iterations``, ``finish_routes``), and ``settings`` (a
-    :class:`SimulationSettings` or a ``[simulation]`` table) that they override.
+    :class:`SimulationSettings` or a ``[simulation]`` table) that they override;
+    ``recording``, a file to stream the Recording to as the run goes, and ``frames=False``
+    for a run that keeps no frames (:func:`swarmsim.simulation.run.prepare`).
     """
     from swarmsim.simulation.run import simulate as _simulate
 
-    return _simulate(instance, schedule, **settings)
+    return _simulate(instance, schedule, recording=recording, frames=frames, **settings)

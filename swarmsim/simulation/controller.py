@@ -386,7 +386,6 @@ class Controller:
         self._extra = np.zeros(0)  # catch-up distance granted in the last command
         self._in_command = False
         self._deferred: list[int] = []
-        self._flat: NDArray[np.int64] | None = None
         self._here: NDArray[np.float64] | None = None  # positions of the active, this step
         self._any_done = False  # some slot has finished its route (dropped in advance)
         self.dense = False  # every robot is active (then ids is arange(M))
@@ -398,13 +397,6 @@ class Controller:
     @property
     def n_active(self) -> int:
         return len(self.ids)
-
-    @property
-    def flat_ids(self) -> NDArray[np.int64]:
-        """Indices of the active robots' x and y in a raveled (M, 2) array, shape (2A,)."""
-        if self._flat is None or len(self._flat) != 2 * len(self.ids):
-            self._flat = np.stack([2 * self.ids, 2 * self.ids + 1], axis=1).ravel()
-        return self._flat
 
     def activate(self, robots: list[int], debts: list[float], t: float) -> None:
         """Start the routes of newly woken robots (at progress 0)."""
@@ -440,7 +432,6 @@ class Controller:
         self._base = np.concatenate([self._base, self.routes.base[ids]])
         self._extra = np.concatenate([self._extra, np.zeros(n)])
         self.slot[ids] = np.arange(k0, k0 + n)
-        self._flat = None
         self._here = None
         for k in range(k0, k0 + n):
             i = int(self.ids[k])
@@ -470,7 +461,6 @@ class Controller:
         for name in _COMPACT:
             setattr(self, name, getattr(self, name)[keep])
         self.slot[self.ids] = np.arange(len(self.ids))
-        self._flat = None
         self._here = None
         self.dense = len(self.ids) == self.m
 

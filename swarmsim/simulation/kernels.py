@@ -14,7 +14,8 @@ kept for the change were byte-identical.)
 
 Kernels trust their input: the shapes and dtypes below, finite values, no checks.  Arrays
 named ``*_out`` or documented as updated are written in place.  ``A`` is the number of
-active robots, ``P`` the number of route points, ``M`` the number of robots.
+active robots, ``P`` the number of route points, ``M`` the number of robots, ``R`` the
+number of batch records (the awake robots' bodies, then the static ones).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["block", "progress", "steer"]
+__all__ = ["block", "drive_forces", "gather_state", "progress", "steer"]
 
 _jit = numba.njit(cache=True, nogil=True)
 
@@ -245,3 +246,70 @@ def block(a, b, slot, awake, seg, dp, pos, e2, blocked2, normal, hold, hold_step
                 hold[k] = hold_steps
                 held = True
     return held
+
+
+@_jit
+def gather_state(records, record_robot, n_dynamic, dt, pos_out, vel_out, ahead_out):
+    """Scatter the awake robots' batch records into per-robot rows.
+
+    Parameters
+    ----------
+    records : float64 (R, 4)
+        ``x, y, vx, vy`` per batch record (``pymunk.batch`` order).
+    record_robot : int64 (>= n_dynamic,)
+        The robot of each of the first ``n_dynamic`` records.
+    n_dynamic : int
+    dt : float
+    pos_out, vel_out, ahead_out : float64 (M, 2)
+        Rows of the awake robots written: position, velocity and ``position + velocity
+        dt`` (the predicted position after the next step).  Other rows are left alone.
+    """
+    for k in range(n_dynamic):
+        i = record_robot[k]
+        x = records[k, 0]
+        y = records[k, 1]
+        vx = records[k, 2]
+        vy = records[k, 3]
+        pos_out[i, 0] = x
+        pos_out[i, 1] = y
+        vel_out[i, 0] = vx
+        vel_out[i, 1] = vy
+        ahead_out[i, 0] = x + vx * dt
+        ahead_out[i, 1] = y + vy * dt
+
+
+@_jit
+def drive_forces(records, record_robot, n_dynamic, slot, cmd, inv_dt, dense, force_out):
+    """Forces on the awake robots' bodies that make their commanded velocities.
+
+    Parameters
+    ----------
+    records : float64 (R, 4)
+        ``x, y, vx, vy`` per batch record; the velocities are the ones the forces correct.
+    record_robot : int64 (>= n_dynamic,)
+    n_dynamic : int
+    slot : int64 (M,)
+        Each robot's row in ``cmd`` (-1: no command, the robot is to stop).
+    cmd : float64 (A, 2)
+        Velocity commands.
+    inv_dt : float
+    dense : bool
+        Every robot has a command (then ``(cmd - v) / dt`` is computed as one difference).
+    force_out : float64 (>= n_dynamic, 2)
+        Row ``k`` gets the force of record ``k``: ``(cmd - v) inv_dt`` when ``dense``, else
+        ``v (-inv_dt) + cmd inv_dt``, or ``v (-inv_dt)`` without a command (unit masses).
+    """
+    neg = -inv_dt
+    for k in range(n_dynamic):
+        s = slot[record_robot[k]]
+        vx = records[k, 2]
+        vy = records[k, 3]
+        if dense:
+            force_out[k, 0] = (cmd[s, 0] - vx) * inv_dt
+            force_out[k, 1] = (cmd[s, 1] - vy) * inv_dt
+        elif s >= 0:
+            force_out[k, 0] = vx * neg + cmd[s, 0] * inv_dt
+            force_out[k, 1] = vy * neg + cmd[s, 1] * inv_dt
+        else:
+            force_out[k, 0] = vx * neg
+            force_out[k, 1] = vy * neg

@@ -8,7 +8,7 @@ File layout (``format`` = ``"swarmsim.recording/1"``)::
 
     format         0-d str      the format tag
     times          (F,)         frame times
-    positions      (F, M, 2)    robot centres per frame
+    positions      (F, M, 2)    robot centres per frame (float32; float64 in older files)
     wake_time      (M,)         executed wake times (inf: never woken)
     woken_by       (M,)         int64, -1 (NOBODY): never woken / initially awake
     trigger        (M,)         int8, 0 none, 1 contact, 2 sight (index into TRIGGERS)
@@ -19,14 +19,27 @@ File layout (``format`` = ``"swarmsim.recording/1"``)::
     schedule       0-d str      the Schedule JSON
     settings       0-d str      JSON object (RunSettings.to_dict)
     stats          0-d str      JSON object (RunStats.to_dict; {} for a hand-made recording)
+
+Frames are what a run's memory would grow with (M x 2 numbers, 20 times per time unit), so
+a run hands them to a *frame store* as it makes them: :class:`FrameBuffer` keeps them in a
+preallocated float32 array that grows by doubling; :class:`FrameFile` writes them to disk
+as they come, and at the end into the recording file (the archive is uncompressed, so the
+positions member is one contiguous array).  :meth:`Recording.load` memory-maps that member
+instead of reading it, and :meth:`Recording.save` writes it in chunks: a recording far
+larger than memory can be saved, loaded and drawn frame by frame.  Float32 positions are
+exact to about 1e-7 of the domain's size, far below a pixel; report values come from the
+wake events (float64), never from frames.
 """
 
 from __future__ import annotations
 
-import io
+import dataclasses
 import json
 import math
 import os
+import struct
+import tempfile
+import weakref
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -43,7 +56,7 @@ from swarmsim.schedule import Schedule
 from swarmsim.simulation.settings import TRIGGERS, RunSettings
 from swarmsim.simulation.stats import RunStats
 
-__all__ = ["FORMAT", "TRIGGERS", "Recording", "RecordingError"]
+__all__ = ["FORMAT", "TRIGGERS", "FrameBuffer", "FrameFile", "Recording", "RecordingError"]
 
 FORMAT = "swarmsim.recording/1"
 
@@ -56,6 +69,17 @@ def _ro(a: ArrayLike, dtype: Any) -> NDArray[Any]:
     out = np.array(a, dtype=dtype)
     out.setflags(write=False)
     return out
+
+
+def _ro_frames(a: ArrayLike) -> NDArray[np.floating[Any]]:
+    """Positions as float32 or float64, not copied when already read-only (a frame store's
+    buffer or a memory-mapped file: the big array of a recording)."""
+    arr = np.asanyarray(a)
+    if arr.dtype not in (np.float32, np.float64):
+        return _ro(arr, np.float64)
+    if arr.flags.writeable:
+        return _ro(arr, arr.dtype)
+    return arr
 
 
 def _plain(value: Any) -> Any:
@@ -102,9 +126,11 @@ class Recording:
     times : ndarray of shape (F,), float64
         Frame times, at ``settings["frame_rate"]`` frames per time unit (independent of the
         physics step ``dt``), starting at 0; the last frame is the end of the run.
-    positions : ndarray of shape (F, M, 2), float64
+    positions : ndarray of shape (F, M, 2), float32 or float64
         Robot centres per frame, for all M robots of the schedule (scenario robots first,
-        then Steiner robots).
+        then Steiner robots).  A simulation's recording has float32 frames (in memory, or
+        memory-mapped from the file it was streamed to); F may be 0 (a run asked for no
+        frames).  Other float arrays are kept as float64, other types converted to it.
     wake_time : ndarray of shape (M,), float64
         Executed wake time; ``inf`` if never woken, 0 for the initially awake.
     woken_by : ndarray of shape (M,), int64
@@ -135,7 +161,7 @@ class Recording:
     """
 
     times: NDArray[np.float64]
-    positions: NDArray[np.float64]
+    positions: NDArray[np.floating[Any]]
     wake_time: NDArray[np.float64]
     woken_by: NDArray[np.int64]
     trigger: NDArray[np.int8]
@@ -146,9 +172,9 @@ class Recording:
     stats: RunStats | None = None
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "positions", _ro_frames(self.positions))
         conv = {
             "times": np.float64,
-            "positions": np.float64,
             "wake_time": np.float64,
             "woken_by": np.int64,
             "trigger": np.int8,
@@ -208,7 +234,8 @@ class Recording:
         """Write the recording to ``path`` (``.npz``) atomically.
 
         The file is written under a temporary name in the same folder, then renamed, so
-        that a reader never sees half a file.
+        that a reader never sees half a file.  The positions are written in chunks of at
+        most 16 MiB, so a memory-mapped recording is saved without reading it whole.
 
         Raises
         ------
@@ -296,20 +323,168 @@ class Recording:
         )
 
 
-def _read_archive(name: str) -> dict[str, NDArray[Any]]:
-    """Every entry of the ``.npz`` file ``name``, checked for the format tag and entries."""
+class FrameBuffer:
+    """Frames kept in memory: a preallocated float32 array that grows by doubling.
+
+    Parameters
+    ----------
+    n_robots : int
+        M, the robots per frame.
+    capacity : int
+        Frames to allocate for at first (an estimate of the run's length).
+
+    Memory: 8 M bytes per frame held, at most twice what the run needs (and three times
+    for the moment of a growth copy); never a list of per-frame arrays.
+    """
+
+    def __init__(self, n_robots: int, capacity: int) -> None:
+        self._buf = np.empty((max(int(capacity), 2), int(n_robots), 2), dtype=np.float32)
+        self.count = 0
+
+    def _room(self, frames: int) -> None:
+        if frames > len(self._buf):
+            grown = np.empty((max(frames, 2 * len(self._buf)), *self._buf.shape[1:]), np.float32)
+            grown[: self.count] = self._buf[: self.count]
+            self._buf = grown
+
+    def add(self, frame: NDArray[np.float64]) -> None:
+        """Append one frame, shape (M, 2) (converted to float32)."""
+        self._room(self.count + 1)
+        self._buf[self.count] = frame
+        self.count += 1
+
+    def frames(self, last: NDArray[np.float64] | None = None, *, final: bool) -> NDArray[Any]:
+        """The frames so far, and ``last`` after them (not kept: frames added later follow
+        the ones added before), shape (F, M, 2), float32, read-only.
+
+        ``final``: nothing will be added any more, so the buffer itself is handed out;
+        otherwise a copy.
+        """
+        n = self.count
+        if last is not None:
+            self._room(n + 1)
+            self._buf[n] = last
+            n += 1
+        out = self._buf[:n] if final else self._buf[:n].copy()
+        out.flags.writeable = False
+        return out
+
+
+class FrameFile:
+    """Frames written to disk as they are made, then into the recording file at ``path``.
+
+    The frames go, in float32 and in chunks of at most 8 MiB, to a temporary file beside
+    ``path`` (same folder, so nothing crosses file systems); :meth:`save` writes the
+    recording there atomically and returns it with its positions memory-mapped from it.
+    The temporary file is removed by :meth:`close` (or when the store is garbage
+    collected); a run that fails leaves nothing behind.
+
+    Parameters
+    ----------
+    path : path-like
+        The recording file to write (``.npz``).
+    n_robots : int
+
+    Raises
+    ------
+    RecordingError
+        The folder does not exist or is not writable (before anything is simulated).
+    """
+
+    _CHUNK_BYTES = 8 << 20
+
+    def __init__(self, path: str | os.PathLike[str], n_robots: int) -> None:
+        p = Path(path)
+        parent = p.parent if str(p.parent) else Path(".")
+        if not parent.is_dir():
+            raise RecordingError(f"{p}: folder {parent} does not exist")
+        try:
+            fd, raw = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".frames.part", dir=parent)
+        except OSError as exc:
+            raise RecordingError(f"{p}: cannot write there ({exc.strerror})") from None
+        self.path = p
+        self._fd = fd
+        self._raw = raw
+        self._m = int(n_robots)
+        self._frame_bytes = 8 * self._m
+        per_chunk = max(1, self._CHUNK_BYTES // max(self._frame_bytes, 1))
+        self._chunk = np.empty((per_chunk, self._m, 2), dtype=np.float32)
+        self._in_chunk = 0
+        self.count = 0
+        self._finalizer = weakref.finalize(self, _discard, fd, raw)
+
+    def add(self, frame: NDArray[np.float64]) -> None:
+        """Append one frame, shape (M, 2) (converted to float32)."""
+        self._chunk[self._in_chunk] = frame
+        self._in_chunk += 1
+        self.count += 1
+        if self._in_chunk == len(self._chunk):
+            self._flush()
+
+    def _flush(self) -> None:
+        k = self._in_chunk
+        if k:
+            at = (self.count - k) * self._frame_bytes
+            _write_at(self._fd, self._chunk[:k].data.cast("B"), at)
+            self._in_chunk = 0
+
+    def frames(self, last: NDArray[np.float64] | None = None) -> NDArray[Any]:
+        """The frames so far and ``last`` after them (overwritten by the next frame added),
+        as a read-only memory map of the temporary file, shape (F, M, 2), float32."""
+        self._flush()
+        n = self.count
+        if last is not None:
+            tail = np.ascontiguousarray(last, dtype=np.float32)
+            _write_at(self._fd, tail.data.cast("B"), n * self._frame_bytes)
+            n += 1
+        if not n or not self._m:
+            return np.zeros((n, self._m, 2), dtype=np.float32)
+        return np.memmap(self._raw, dtype=np.float32, mode="r", shape=(n, self._m, 2))
+
+    def save(self, recording: Recording) -> Recording:
+        """Write ``recording`` (its positions those of :meth:`frames`) to :attr:`path`;
+        the same recording, its positions memory-mapped from the file written."""
+        recording.save(self.path)
+        with zipfile.ZipFile(self.path) as zf:
+            mapped = _mapped_member(os.fspath(self.path), zf, "positions.npy")
+        if mapped is None:
+            return recording
+        return dataclasses.replace(recording, positions=mapped)
+
+    def close(self) -> None:
+        """Remove the temporary frames file (the recording file, once saved, stays)."""
+        self._finalizer()
+
+
+def _write_at(fd: int, data: memoryview, offset: int) -> None:
+    while len(data):
+        done = os.pwrite(fd, data, offset)
+        data, offset = data[done:], offset + done
+
+
+def _discard(fd: int, raw: str) -> None:
     try:
-        raw = Path(name).read_bytes()
+        os.close(fd)
+    finally:
+        Path(raw).unlink(missing_ok=True)
+
+
+def _read_archive(name: str) -> dict[str, NDArray[Any]]:
+    """Every entry of the ``.npz`` file ``name``, checked for the format tag and entries.
+
+    ``positions`` is memory-mapped (read-only) where the archive stores it uncompressed,
+    as :meth:`Recording.save` and ``numpy.savez`` do; the other entries are read.
+    """
+    try:
+        npz = np.load(name, allow_pickle=False)
     except FileNotFoundError:
         raise RecordingError(f"{name}: no such file") from None
     except IsADirectoryError:
         raise RecordingError(f"{name}: is a folder, not a recording") from None
+    except (ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise RecordingError(f"{name}: not a swarmsim recording (.npz): {exc}") from None
     except OSError as exc:
         raise RecordingError(f"{name}: cannot read the file: {exc.strerror or exc}") from None
-    try:
-        npz = np.load(io.BytesIO(raw), allow_pickle=False)
-    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
-        raise RecordingError(f"{name}: not a swarmsim recording (.npz): {exc}") from None
     if not isinstance(npz, np.lib.npyio.NpzFile):
         raise RecordingError(f"{name}: not a swarmsim recording (.npz archive expected)")
     with npz:
@@ -317,8 +492,13 @@ def _read_archive(name: str) -> dict[str, NDArray[Any]]:
         if "format" in missing:
             raise RecordingError(f"{name}: not a swarmsim recording (no 'format' entry)")
         try:
-            data = {k: npz[k] for k in npz.files}
-        except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
+            data = {k: npz[k] for k in npz.files if k != "positions"}
+            if "positions" in npz.files:
+                mapped = None
+                if npz.zip is not None:
+                    mapped = _mapped_member(name, npz.zip, "positions.npy")
+                data["positions"] = npz["positions"] if mapped is None else mapped
+        except (ValueError, OSError, zipfile.BadZipFile, EOFError, struct.error) as exc:
             raise RecordingError(f"{name}: corrupt archive: {exc}") from None
     tag = str(data["format"])
     if tag != FORMAT:
@@ -326,6 +506,40 @@ def _read_archive(name: str) -> dict[str, NDArray[Any]]:
     if missing:
         raise RecordingError(f"{name}: corrupt recording: missing {', '.join(missing)}")
     return data
+
+
+# The fixed part of a zip local file header, and where its name and extra lengths are.
+_LOCAL_HEADER = 30
+_LOCAL_SIGNATURE = b"PK\x03\x04"
+
+
+def _mapped_member(name: str, zf: zipfile.ZipFile, member: str) -> NDArray[Any] | None:
+    """The ``.npy`` member ``member`` of the zip file ``name`` as a read-only memory map.
+
+    None where it cannot be mapped (compressed, empty, or a header version or dtype that
+    only ``numpy.load`` reads); ValueError on a corrupt header or a truncated file.
+    """
+    info = zf.getinfo(member)
+    if info.compress_type != zipfile.ZIP_STORED:
+        return None
+    with open(name, "rb") as fh:
+        fh.seek(info.header_offset)
+        local = fh.read(_LOCAL_HEADER)
+        if len(local) < _LOCAL_HEADER or local[:4] != _LOCAL_SIGNATURE:
+            raise ValueError(f"bad local header of {member}")
+        n_name, n_extra = struct.unpack("<HH", local[26:30])
+        fh.seek(info.header_offset + _LOCAL_HEADER + n_name + n_extra)
+        version = np.lib.format.read_magic(fh)
+        if version == (1, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(fh)
+        elif version == (2, 0):
+            shape, fortran, dtype = np.lib.format.read_array_header_2_0(fh)
+        else:
+            return None
+        offset = fh.tell()
+    if dtype.hasobject or fortran or not math.prod(shape):
+        return None
+    return np.memmap(name, dtype=dtype, mode="r", offset=offset, shape=shape)
 
 
 def _read_domain(name: str, data: Mapping[str, NDArray[Any]]) -> Domain:

@@ -6,22 +6,33 @@ position update uses), so at physics time ``t`` it is given the predicted positi
 ``t + dt`` (exact when no contact is being resolved) and commands the motion over
 ``[t + dt, t + 2 dt]``; trigger events it finds inside that interval get their exact time.
 
-Order of one iteration at physics time ``t_n``:
+Order of one iteration at physics time ``t_n`` (one method each, in :meth:`Simulation.run_until`):
 
-1. read positions and velocities (one batch call); record frames, measure wall contacts;
-2. stop when everyone is awake, at the time limit, or when nothing can change any more
-   (no robot moving, or every moving robot stuck);
-3. controller: progress from the predicted positions, barrier arrivals and (sight) robots
-   off their path, then this step's trigger events and the velocity commands;
-4. forces (one batch call) and ``space.step(dt)``;
-5. contacts reported by the collision handler (contact trigger) wake at ``t_n + dt``;
-6. woken robots become dynamic discs and start their routes.
+1. :meth:`~Simulation._observe`: read the awake robots' positions and velocities (one batch
+   call); record the frames due, measure wall contacts;
+2. :meth:`~Simulation._end_reason`: stop when everyone is awake, at the time limit, or when
+   nothing can change any more (no robot moving, or every moving robot stuck);
+3. :meth:`~Simulation._command`: the controller -- progress from the predicted positions,
+   barrier arrivals and (sight) robots off their path, then this step's trigger events and
+   the velocity commands -- and the forces that make them (one batch call);
+4. :meth:`~Simulation._physics`: ``space.step(dt)``; contacts reported by the collision
+   handler (contact trigger) wake at ``t_n + dt``; woken robots become dynamic discs and
+   start their routes.
+
+Cost per step.  Sleepers are static shapes, so pymunk's step and both batch calls visit the
+awake robots only; the controller's passes run over the robots still on their routes
+(compiled, :mod:`swarmsim.simulation.kernels`); what is per robot in Python happens once per
+wake or leg, not per step.  Frames -- the one thing a run's memory grows with -- go to a
+frame store as they are made (:class:`~swarmsim.simulation.recording.FrameBuffer` in memory,
+:class:`~swarmsim.simulation.recording.FrameFile` streamed to the recording file), or
+nowhere when the run is asked for none.
 """
 
 from __future__ import annotations
 
 import logging
 import math
+import os
 import time as _time
 from collections import deque
 from collections.abc import Mapping
@@ -42,7 +53,7 @@ from swarmsim.simulation.radius import (
     largest_radius,
     simulation_radius,
 )
-from swarmsim.simulation.recording import Recording
+from swarmsim.simulation.recording import FrameBuffer, FrameFile, Recording
 from swarmsim.simulation.settings import RunSettings, SimulationSettings
 from swarmsim.simulation.stats import RunStats
 from swarmsim.simulation.triggers import CONTACT, Trigger, event_points
@@ -103,10 +114,17 @@ def _prepare(
     return instance, schedule, r_sim, False
 
 
-def simulate(instance: Instance, schedule: Schedule, **settings: Any) -> Recording:
+def simulate(
+    instance: Instance,
+    schedule: Schedule,
+    *,
+    recording: str | os.PathLike[str] | None = None,
+    frames: bool = True,
+    **settings: Any,
+) -> Recording:
     """Execute a schedule in a pymunk world and record what happens.
 
-    The keyword arguments are the settings of :func:`prepare`, which documents them.
+    The keyword arguments are those of :func:`prepare`, which documents them.
 
     Returns
     -------
@@ -118,14 +136,20 @@ def simulate(instance: Instance, schedule: Schedule, **settings: Any) -> Recordi
         A bad or unknown setting, or discs that do not fit at the simulation radius.
     ScheduleError
         The schedule does not belong to the instance.
+    RecordingError
+        ``recording`` cannot be written.
     """
-    return prepare(instance, schedule, **settings).execute()
+    sim = prepare(instance, schedule, recording=recording, frames=frames, **settings)
+    return sim.execute()
 
 
 def prepare(
     instance: Instance,
     schedule: Schedule,
     settings: Mapping[str, Any] | SimulationSettings | None = None,
+    *,
+    recording: str | os.PathLike[str] | None = None,
+    frames: bool = True,
     **overrides: Any,
 ) -> Simulation:
     """Check the settings, build the world and the controller; :func:`simulate` runs it.
@@ -139,6 +163,13 @@ def prepare(
         The settings, or a ``[simulation]`` table; keyword arguments override it.
         :class:`~swarmsim.simulation.settings.SimulationSettings` documents every
         setting (an unknown name is an error that suggests the nearest one).
+    recording : path-like, optional
+        Write the Recording (``.npz``) here, its frames streamed to disk as the run makes
+        them (memory does not grow with the run's length); the file appears, atomically,
+        when the Recording is taken, whose positions are then memory-mapped from it.
+    frames : bool
+        Keep frames (default).  False: no frames at all (``times`` and ``positions`` of
+        length 0) -- what the report needs is kept; ignored with ``recording``.
 
     Returns
     -------
@@ -151,6 +182,8 @@ def prepare(
         A bad or unknown setting, or discs that do not fit at the simulation radius.
     ScheduleError
         The schedule does not belong to the instance.
+    RecordingError
+        The folder of ``recording`` does not exist or is not writable.
     """
     asked = SimulationSettings.from_layers(settings, overrides)
     inst, sched, r_sim, replanned = _prepare(instance, schedule, asked)
@@ -186,7 +219,8 @@ def prepare(
             "path_tolerance": _PATH_TOL * r_sim,
         }
     )
-    return Simulation(inst, sched, run)
+    store = FrameFile(recording, sched.n_robots) if recording is not None else frames
+    return Simulation(inst, sched, run, frames=store)
 
 
 def _resolved(value: _T | None, name: str) -> _T:
@@ -211,9 +245,19 @@ class Simulation:
         The schedule executed, verified against ``inst``.
     settings : RunSettings
         Every value resolved (:func:`prepare` does it).
+    frames : FrameBuffer, FrameFile or bool
+        Where the frames go: a frame store, True for a :class:`FrameBuffer` sized for the
+        plan (the default), False for no frames.
     """
 
-    def __init__(self, inst: Instance, sched: Schedule, settings: RunSettings) -> None:
+    def __init__(
+        self,
+        inst: Instance,
+        sched: Schedule,
+        settings: RunSettings,
+        *,
+        frames: FrameBuffer | FrameFile | bool = True,
+    ) -> None:
         self.inst = inst
         self.sched = sched
         self.settings = settings
@@ -268,6 +312,21 @@ class Simulation:
         self._noise = settings.noise * self.v
         self._contact = self.trigger.code == CONTACT
         self._started = False
+        self._final: Recording | None = None
+        if frames is True:
+            frames = FrameBuffer(m, self._expected_frames())
+        #: Where the frames go (None: the run keeps none).
+        self.frame_store: FrameBuffer | FrameFile | None = frames or None
+
+    def _expected_frames(self) -> int:
+        """Frames a run of the plan makes (to size the buffer): to the planned end, +10%."""
+        end = self.sched.makespan_all
+        if self.settings.finish_routes:
+            r = self.routes
+            done = np.asarray(self.sched.wake_time) + r.total / self.v
+            end = max(end, float(done[r.first >= 0].max(initial=0.0)))
+        fps = self.settings.frame_rate
+        return min(math.ceil(1.1 * end * fps), math.ceil(self.time_limit * fps)) + 2
 
     def _warn_overlaps(self, robots: NDArray[np.float64]) -> None:
         pairs = cKDTree(robots).query_pairs(2 * self.r * (1 - 1e-9), output_type="ndarray")
@@ -368,10 +427,18 @@ class Simulation:
             world.wake(j)
         ctrl.activate(first, [v * dt] * len(first), 0.0)
         self.fresh = {}
-        pos, vel = world.state()
-        self._pos, self._vel, self._prev = pos, vel, pos
+        # Per-robot rows of the latest positions, velocities and predicted positions;
+        # sleepers keep their home and zero velocity, so only awake rows are ever written.
+        home = world.home
+        self._pos, self._vel, self._ahead = home.copy(), np.zeros_like(home), home.copy()
+        world.read(self._pos, self._vel, self._ahead)
+        # The positions a step before (frames are interpolated between the two).
+        self._prev = self._pos.copy() if self.frame_store is not None else self._pos
         self._frames_t: list[float] = [0.0]
-        self._frames: list[NDArray[np.float64]] = [pos.copy()]
+        fps = self.settings.frame_rate
+        self._next_frame = 1.0 / fps
+        if self.frame_store is not None:
+            self.frame_store.add(self._pos)
         self.steps = 0
         self.elapsed = 0.0
         self.physics_seconds = 0.0  # of which inside pymunk's space.step
@@ -400,39 +467,46 @@ class Simulation:
             t = self.steps * self.dt
             if self.steps and not self._fresh_state:
                 self._observe(t)
-            active = len(self.ctrl.ids)
+            active = self.ctrl.n_active
             self.reason = self._end_reason(t, active)
             if self.reason is not None or t >= t_stop:
                 break
             tau = t + self.dt
-            ahead = self._pos + self._vel * self.dt
-            self._command(ahead, tau, active)
+            self._command(self._ahead, tau, active)
             self._physics(tau)
         self.elapsed += self.clock() - wall0
         return self.reason is not None
 
     def _observe(self, t: float) -> None:
         """1. Read positions and velocities; record the frames due; measure wall contacts."""
-        world, dt = self.world, self.dt
-        fps = self.settings.frame_rate
-        pos, vel = world.state()
-        prev, frames_t = self._prev, self._frames_t
-        # Frames strictly after the previous step's time, up to this one.
-        k = len(frames_t)
-        while k / fps <= t + 1e-9 * dt:
-            w = (k / fps - (t - dt)) / dt
-            self._frames.append(prev + (pos - prev) * min(max(w, 0.0), 1.0))
-            frames_t.append(k / fps)
-            k += 1
+        world = self.world
+        if self.frame_store is not None:
+            self._prev, self._pos = self._pos, self._prev
+        world.read(self._pos, self._vel, self._ahead)
+        if self.frame_store is not None and self._next_frame <= t + 1e-9 * self.dt:
+            self._record_frames(t)
         if world.wall_pairs:
-            depth = world.wall_depths(pos)
+            depth = world.wall_depths(self._pos)
             if len(depth):
                 d = float(depth.max())
                 self._deepest = max(self._deepest, d)
                 if d > _PENETRATION * self.r:
                     self._penetrations += 1
-        self._pos, self._vel, self._prev = pos, vel, pos
         self._fresh_state = True
+
+    def _record_frames(self, t: float) -> None:
+        """The frames strictly after the previous step's time, up to ``t``, interpolated."""
+        dt, fps = self.dt, self.settings.frame_rate
+        prev, pos, frames_t = self._prev, self._pos, self._frames_t
+        store = self.frame_store
+        assert store is not None
+        k = len(frames_t)
+        while k / fps <= t + 1e-9 * dt:
+            w = (k / fps - (t - dt)) / dt
+            store.add(prev + (pos - prev) * min(max(w, 0.0), 1.0))
+            frames_t.append(k / fps)
+            k += 1
+        self._next_frame = k / fps
 
     def _end_reason(self, t: float, active: int) -> str | None:
         """2. Why the run ends at time ``t``, or None while it goes on."""
@@ -463,9 +537,9 @@ class Simulation:
         ids, cmd = ctrl.command(ahead, tau)
         if self._noise > 0 and len(ids):
             cmd = cmd + self.rng.normal(0.0, self._noise, cmd.shape)
-        # Unit masses: the force that makes the velocity the command (zero for awake
-        # robots without one); kinematic (sleeping) bodies ignore forces.
-        world.drive(self._vel, ctrl.flat_ids, cmd)
+        # Unit masses: the force that makes the velocity the command (zero velocity for
+        # awake robots without one); sleepers are static shapes, not bodies.
+        world.drive(ctrl.slot, cmd, ctrl.dense)
 
     def _physics(self, tau: float) -> None:
         """4.-6. One ``space.step``; touches wake (contact trigger); woken robots start."""
@@ -490,16 +564,30 @@ class Simulation:
             self.fresh = {}
 
     def recording(self) -> Recording:
-        """The Recording of the run so far (normally called once the run has ended)."""
+        """The Recording of the run so far (normally called once the run has ended).
+
+        With a :class:`FrameFile` this writes the recording file (again, if called before
+        the end); once the run has ended the Recording is made once and kept.
+        """
+        if self._final is not None:
+            return self._final
         if not self._started:
             self._start()
         ctrl, n, dt = self.ctrl, self.steps, self.dt
         t = n * dt
-        frames_t = list(self._frames_t)
-        frames = list(self._frames)
-        if frames_t[-1] < t - 1e-9 * dt:
-            frames.append(self._pos.copy())
+        ended = self.reason is not None
+        store = self.frame_store
+        frames_t = list(self._frames_t) if store is not None else []
+        last = None
+        if store is not None and frames_t[-1] < t - 1e-9 * dt:
+            last = self._pos
             frames_t.append(t)
+        if isinstance(store, FrameBuffer):
+            positions = store.frames(last, final=ended)
+        elif isinstance(store, FrameFile):
+            positions = store.frames(last)
+        else:
+            positions = np.zeros((0, self.m, 2), dtype=np.float32)
         stuck_mask = np.zeros(self.m, dtype=bool)
         if ctrl.n_active:
             stuck_now = (t + dt - ctrl.anchor_t) > self.stuck_time
@@ -526,9 +614,9 @@ class Simulation:
             skipped_legs=tuple(ctrl.skipped.tolist()),
             versions={"swarmsim": __version__, "pymunk": pymunk.version},
         )
-        return Recording(
-            times=np.array(frames_t),
-            positions=np.stack(frames),
+        rec = Recording(
+            times=np.array(frames_t, dtype=np.float64),
+            positions=positions,
             wake_time=self.wake_time,
             woken_by=self.woken_by,
             trigger=self.how,
@@ -538,6 +626,13 @@ class Simulation:
             settings=self.settings,
             stats=stats,
         )
+        if isinstance(store, FrameFile):
+            rec = store.save(rec)
+            if ended:
+                store.close()
+        if ended:
+            self._final = rec
+        return rec
 
     def _physical_checks(self, ahead: NDArray[np.float64], tau: float) -> None:
         """Barrier arrivals and (sight) robots off their path, at the predicted positions."""

@@ -2,22 +2,26 @@
 
 Walls are static segments along every ring of the domain, each told its neighbours so that
 discs slide over the joints instead of snagging on them.  Every robot (Steiner robots
-included) is a disc.  A sleeping robot is a *kinematic* body with zero velocity: it never
-moves and infinite mass means nothing can push it.  Waking turns it into a dynamic body of
-unit mass and infinite moment (robots do not spin).  Contacts are frictionless and
-inelastic, so that discs pressed together slide past each other.
+included) is a disc.  A sleeping robot is a circle on the space's static body, at its
+position: it never moves, nothing can push it, and -- what matters at scale -- it costs the
+physics nothing per step (static shapes are not re-indexed, and the space's static body is
+one body however many sleepers it holds).  Waking replaces that circle by a dynamic body of
+unit mass and infinite moment (robots do not spin) carrying a circle of its own.  Contacts
+are frictionless and inelastic, so that discs pressed together slide past each other.
 
 The space is single-threaded and stepped with a fixed ``dt``; given the same construction
 and the same velocity commands it is deterministic.
 
-Robots are driven by forces, written for all bodies at once with :mod:`pymunk.batch`
-(positions and velocities are read the same way), in the space's native body order, which
-is insertion order and does not change when a body switches between kinematic and dynamic.
-A velocity command ``v_cmd`` becomes the force ``(v_cmd - v) / dt`` on a unit mass: pymunk
-integrates velocities *after* moving the bodies and *before* solving contacts, so the
-commanded velocity is corrected by the contact solver and then used by the next step's
-position update.  Setting velocities directly would instead overwrite that correction and
-drive discs blindly into walls and each other.
+Robots are driven by forces, written for all awake robots at once with :mod:`pymunk.batch`
+(positions and velocities are read the same way).  The batch functions visit every body of
+the space in its native order -- the dynamic bodies in the order they were added, then the
+static body -- so with sleepers on the static body a step reads and writes the awake robots
+only; :attr:`World.record_robot` maps batch records to robots.  A velocity command
+``v_cmd`` becomes the force ``(v_cmd - v) / dt`` on a unit mass: pymunk integrates
+velocities *after* moving the bodies and *before* solving contacts, so the commanded
+velocity is corrected by the contact solver and then used by the next step's position
+update.  Setting velocities directly would instead overwrite that correction and drive discs
+blindly into walls and each other.
 
 Collision events are gathered by pymunk 7 collision handlers (``space.on_collision``):
 
@@ -28,11 +32,25 @@ Collision events are gathered by pymunk 7 collision handlers (``space.on_collisi
 
 In ghost mode awake discs share a non-zero shape-filter group, so they never collide with
 each other; walls still collide with everything.
+
+Waking swaps a robot's circle, and pymunk sees the new circle's contacts as new ones
+(``begin`` again) where a body that merely changed type would have kept its contacts.  The
+world keeps the events of the latter: the contacts of a woken robot's sleeping circle
+(found with ``space.shape_query`` just before the swap) carry over to its new circle for
+the next step -- their ``begin`` is not reported, and the separations that removing the old
+circle reports are not either, unless the pair has indeed come apart after that step.  So
+the trigger and the contact bookkeeping see what they saw when sleepers were kinematic
+bodies in a space that visited every one of them per step.  What a swap cannot carry over
+is pymunk's cached contact impulse (its warm start) of a pair touching through the wake,
+and the order in which the contact solver visits contacts changes with the set of bodies
+in the dynamic index; in physical mode (awake discs colliding) both perturb the solution
+at rounding level.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from typing import Any
 
 import numpy as np
@@ -41,6 +59,7 @@ import pymunk.batch
 from numpy.typing import NDArray
 
 from swarmsim.geometry.domain import Domain
+from swarmsim.simulation import kernels
 
 __all__ = ["World"]
 
@@ -52,6 +71,7 @@ _ROBOT_CAT = 0b10
 _GHOST_GROUP = 1
 _ALL = pymunk.ShapeFilter.ALL_MASKS()
 _POS_VEL = pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.VELOCITY
+_FORCE = pymunk.batch.BodyFields.FORCE
 _NO_PAIRS = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
 #: Segment queries that see walls only (robots never block sight).
 WALLS_ONLY = pymunk.ShapeFilter(mask=_WALL_CAT)
@@ -79,6 +99,15 @@ class World:
     Attributes
     ----------
     space : pymunk.Space
+    home : ndarray of shape (M, 2), float64
+        The robots' starting positions (where sleepers stay), read-only.
+    awake : ndarray of shape (M,), bool
+        Which robots are dynamic discs.
+    n_dynamic : int
+        Awake robots, = the dynamic bodies of the space.
+    record_robot : ndarray of shape (M,), int64
+        The robot of each batch record: ``record_robot[:n_dynamic]`` in the order the
+        robots woke (the rest is -1).
     contacts : list of (int, int)
         (awake robot, sleeping robot) pairs that started touching since the last
         :meth:`drain_contacts`.
@@ -106,7 +135,10 @@ class World:
         self.radius = float(radius)
         self.dt = float(dt)
         self.ghost = bool(ghost)
-        self.n = len(positions)
+        home = np.array(positions, dtype=np.float64).reshape(-1, 2)
+        home.setflags(write=False)
+        self.home = home
+        self.n = len(home)
         space = pymunk.Space(threaded=False)
         space.gravity = (0.0, 0.0)
         space.damping = 1.0
@@ -116,9 +148,11 @@ class World:
         space.collision_slop = 0.005 * self.radius
         self.space = space
         self._add_walls(domain)
-        self._add_robots(positions, awake)
-        self._index_records()
         self._listen()
+        self._add_sleepers()
+        self._index_records()
+        for j in np.flatnonzero(awake).tolist():
+            self.wake(j)
 
     def _add_walls(self, domain: Domain) -> None:
         """A static segment per ring edge, told its neighbours; sets ``seg_a``, ``seg_b``."""
@@ -145,68 +179,78 @@ class World:
         self.seg_a = np.array(seg_a, dtype=np.float64).reshape(-1, 2)
         self.seg_b = np.array(seg_b, dtype=np.float64).reshape(-1, 2)
 
-    def _add_robots(self, positions: NDArray[np.float64], awake: NDArray[np.bool_]) -> None:
-        """One kinematic disc per robot, in index order; then wake the awake ones."""
+    def _add_sleepers(self) -> None:
+        """One circle per robot on the static body, at its position, in index order."""
         self._awake_filter = pymunk.ShapeFilter(
             group=_GHOST_GROUP if self.ghost else 0, categories=_ROBOT_CAT, mask=_ALL
         )
         self._asleep_filter = pymunk.ShapeFilter(categories=_ROBOT_CAT, mask=_ALL)
-        self.bodies: list[pymunk.Body] = []
+        static = self.space.static_body
         self.shapes: list[pymunk.Circle] = []
+        self.bodies: list[pymunk.Body | None] = [None] * self.n
         self._robot_of: dict[pymunk.Shape, int] = {}
-        for i, p in enumerate(np.asarray(positions, dtype=np.float64).tolist()):
-            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-            body.position = (p[0], p[1])
-            shape = pymunk.Circle(body, self.radius)
+        for i, (x, y) in enumerate(self.home.tolist()):
+            shape = pymunk.Circle(static, self.radius, offset=(x, y))
             shape.friction = 0.0
             shape.elasticity = 0.0
             shape.collision_type = ASLEEP
             shape.filter = self._asleep_filter
-            self.space.add(body, shape)
-            self.bodies.append(body)
             self.shapes.append(shape)
             self._robot_of[shape] = i
+        self.space.add(*self.shapes)
         self.awake = np.zeros(self.n, dtype=bool)
-        for j in np.flatnonzero(awake).tolist():
-            self.wake(j)
 
     def _index_records(self) -> None:
-        """Map robots to batch records (native body order: bodies, then static); buffers."""
+        """Batch records: the dynamic bodies (none yet), then the static ones; buffers."""
         ids = pymunk.batch.Buffer()
         pymunk.batch.get_space_bodies(self.space, pymunk.batch.BodyFields.BODY_ID, ids)
-        order = np.frombuffer(ids.int_buf(), dtype=np.uintp).astype(np.int64)
-        index_of = {int(b.id): i for i, b in enumerate(self.bodies)}
-        self._record_robot = np.array([index_of.get(int(k), -1) for k in order], dtype=np.int64)
-        self._n_records = len(order)
-        rec = np.full(self.n, -1, dtype=np.int64)
-        rec[self._record_robot[self._record_robot >= 0]] = np.flatnonzero(self._record_robot >= 0)
-        self._robot_record = rec
-        self._identity = bool(np.array_equal(rec, np.arange(self.n)))
-        self._force = np.zeros((self._n_records, 2), dtype=np.float64)
+        # The space's static body (and any other static body) follows the dynamic ones.
+        self._n_static_records = len(ids.int_buf()) // np.dtype(np.uintp).itemsize
+        self.n_dynamic = 0
+        self.record_robot = np.full(self.n, -1, dtype=np.int64)
+        self._force = np.zeros((self.n + self._n_static_records, 2), dtype=np.float64)
         self._force_buf = pymunk.batch.Buffer()
-        self._force_buf.set_float_buf(self._force.reshape(-1))
+        self._force_records = -1  # records the force buffer was set up for
         self._state_buf = pymunk.batch.Buffer()
+        self._records = np.zeros((0, 4))
 
     def _listen(self) -> None:
-        """The collision handlers and the event lists they fill."""
+        """The collision handlers, the event lists they fill, and the carried contacts."""
         self.contacts: list[tuple[int, int]] = []
         self.wall_pairs: dict[tuple[int, int], int] = {}
         self.robot_pairs: dict[tuple[int, int], int] = {}
         self._pairs_cache: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None
+        # Contacts carried over a wake (see the module docstring): robot pairs -> whether
+        # the other robot was awake before (a separation then ends a tracked pair), and
+        # (robot, wall) pairs; ``_kept`` collects the carried robot pairs still touching.
+        self._carried: dict[tuple[int, int], bool] = {}
+        self._carried_walls: set[tuple[int, int]] = set()
+        self._kept: set[tuple[int, int]] = set()
+        self._woken: set[int] = set()  # woken since the last step
+        self._swapping = False  # a sleeping circle is being removed
+        self._stepped = False
         space = self.space
         space.on_collision(AWAKE, ASLEEP, begin=self._touch_sleeper, separate=self._leave_robot)
         space.on_collision(AWAKE, AWAKE, begin=self._touch_robot, separate=self._leave_robot)
         space.on_collision(AWAKE, WALL, begin=self._touch_wall, separate=self._leave_wall)
 
     # -- callbacks (run inside space.step: record only, never change the space) ---------
+    def _carried_over(self, key: tuple[int, int]) -> bool:
+        if key in self._carried:
+            self._kept.add(key)
+            return True
+        return False
+
     def _touch_sleeper(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         a, b = arbiter.shapes
         i, j = self._robot_of[a], self._robot_of[b]
+        key = (i, j) if i < j else (j, i)
+        if self._carried and self._carried_over(key):
+            return
         self.contacts.append((i, j))
         if self.ghost:
             arbiter.process_collision = False
         else:
-            key = self._pair(arbiter)
             self.robot_pairs[key] = self.robot_pairs.get(key, 0) + 1
             self._pairs_cache = None
 
@@ -217,11 +261,17 @@ class World:
 
     def _touch_robot(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         key = self._pair(arbiter)
+        if self._carried and self._carried_over(key):
+            return
         self.robot_pairs[key] = self.robot_pairs.get(key, 0) + 1
         self._pairs_cache = None
 
     def _leave_robot(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
-        key = self._pair(arbiter)
+        if self._swapping:
+            return
+        self._untrack(self._pair(arbiter))
+
+    def _untrack(self, key: tuple[int, int]) -> None:
         self._pairs_cache = None
         left = self.robot_pairs.get(key, 0) - 1
         if left > 0:
@@ -232,9 +282,13 @@ class World:
     def _touch_wall(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         a, b = arbiter.shapes
         key = (self._robot_of[a], self._wall_index[b])
+        if key in self._carried_walls:
+            return
         self.wall_pairs[key] = self.wall_pairs.get(key, 0) + 1
 
     def _leave_wall(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        if self._swapping:
+            return
         a, b = arbiter.shapes
         key = (self._robot_of.get(a, -1), self._wall_index.get(b, -1))
         left = self.wall_pairs.get(key, 0) - 1
@@ -248,72 +302,99 @@ class World:
         """Turn robot ``i`` into a dynamic, pushable disc (call between steps)."""
         if self.awake[i]:
             return
-        body, shape = self.bodies[i], self.shapes[i]
-        body.body_type = pymunk.Body.DYNAMIC
-        body.mass = 1.0
-        body.moment = float("inf")
-        body.velocity = (0.0, 0.0)
+        old = self.shapes[i]
+        if self._stepped:
+            self._carry(i, old)
+        self._swapping = True
+        try:
+            self.space.remove(old)
+        finally:
+            self._swapping = False
+        del self._robot_of[old]
+        x, y = self.home[i].tolist()
+        body = pymunk.Body(1.0, math.inf)
+        body.position = (x, y)
+        shape = pymunk.Circle(body, self.radius)
+        shape.friction = 0.0
+        shape.elasticity = 0.0
         shape.collision_type = AWAKE
         shape.filter = self._awake_filter
+        self.space.add(body, shape)
+        self._robot_of[shape] = i
+        self.shapes[i] = shape
+        self.bodies[i] = body
         self.awake[i] = True
+        self.record_robot[self.n_dynamic] = i
+        self.n_dynamic += 1
+        self._woken.add(i)
 
-    def state(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Current disc centres and velocities, each of shape (M, 2) (views of a fresh array)."""
+    def _carry(self, i: int, old: pymunk.Shape) -> None:
+        """Note the contacts of robot ``i``'s sleeping circle ``old``, about to be swapped."""
+        for hit in self.space.shape_query(old):
+            wall = self._wall_index.get(hit.shape)
+            if wall is not None:
+                self._carried_walls.add((i, wall))
+                continue
+            j = self._robot_of[hit.shape]
+            key = (i, j) if i < j else (j, i)
+            # Only a pair that pymunk had under an awake-asleep handler is separated by it.
+            tracked = bool(self.awake[j]) and j not in self._woken
+            self._carried[key] = self._carried.get(key, False) or tracked
+
+    def read(
+        self, pos: NDArray[np.float64], vel: NDArray[np.float64], ahead: NDArray[np.float64]
+    ) -> None:
+        """Read the awake robots' positions and velocities (one batch call) into rows of
+        ``pos`` and ``vel`` (shape (M, 2)), and ``pos + vel dt`` into ``ahead``.
+
+        Rows of sleeping robots are left as they are (their home and zero velocity).
+        """
         buf = self._state_buf
         buf.clear()
         pymunk.batch.get_space_bodies(self.space, _POS_VEL, buf)
-        flat = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 4)
-        # One contiguous copy; positions and velocities are views of it (copying the
-        # strided columns one by one costs ten times more).
-        rows = flat[: self.n].copy() if self._identity else flat[self._robot_record]
-        return rows[:, :2], rows[:, 2:]
+        records = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, 4)
+        self._records = records
+        kernels.gather_state(records, self.record_robot, self.n_dynamic, self.dt, pos, vel, ahead)
 
     def positions(self) -> NDArray[np.float64]:
-        """Current disc centres, shape (M, 2)."""
-        return self.state()[0]
+        """Current disc centres, shape (M, 2) (a fresh array)."""
+        pos = self.home.copy()
+        vel = np.zeros_like(pos)
+        self.read(pos, vel, np.empty_like(pos))
+        return pos
 
-    def set_forces(self, force: NDArray[np.float64]) -> None:
-        """Apply ``force[i]`` (shape (M, 2)) to robot ``i`` during the next step.
+    def drive(self, slot: NDArray[np.int64], cmd: NDArray[np.float64], dense: bool) -> None:
+        """Forces that make the velocity ``cmd[slot[i]]`` (shape (A, 2)) for robot ``i``
+        where ``slot[i] >= 0``, and zero for every other awake robot; unit masses, so the
+        force is ``(target - v) / dt`` with the velocities of the last :meth:`read`.
 
-        Robots have unit mass, so a force ``(v_cmd - v) / dt`` makes the velocity after the
-        step's velocity integration exactly ``v_cmd``; the contact solver then corrects it,
-        and the next step's position update uses the corrected velocity.  Kinematic
-        (sleeping) bodies ignore forces.
+        ``dense``: every robot is commanded (``slot`` is the identity).
         """
-        if self._identity:
-            self._force[: self.n] = force
-        else:
-            self._force[self._robot_record[self._robot_record >= 0]] = force[
-                self._record_robot[self._record_robot >= 0]
-            ]
-        pymunk.batch.set_space_bodies(self.space, pymunk.batch.BodyFields.FORCE, self._force_buf)
-
-    def drive(
-        self, vel: NDArray[np.float64], flat: NDArray[np.int64], cmd: NDArray[np.float64]
-    ) -> None:
-        """Forces that make the velocity ``cmd`` (shape (A, 2)) for the robots whose raveled
-        coordinates are ``flat`` (shape (2A,)), and zero for every other awake robot.
-
-        The same as :meth:`set_forces` with ``(target - vel) / dt``, computed in place.
-        """
-        inv = 1.0 / self.dt
-        if not self._identity:
-            target = np.zeros_like(vel)
-            target.reshape(-1)[flat] = cmd.reshape(-1)
-            self.set_forces((target - vel) * inv)
-            return
-        out = self._force[: self.n]
-        if len(flat) == 2 * self.n:  # every robot commanded, in index order
-            np.subtract(cmd, vel, out=out)
-            out *= inv
-        else:
-            np.multiply(vel, -inv, out=out)
-            if len(flat):
-                out.reshape(-1)[flat] += cmd.reshape(-1) * inv
-        pymunk.batch.set_space_bodies(self.space, pymunk.batch.BodyFields.FORCE, self._force_buf)
+        n = self.n_dynamic
+        if len(self._records) < n:
+            raise RuntimeError("World.drive needs a read() after the last wake")
+        kernels.drive_forces(
+            self._records, self.record_robot, n, slot, cmd, 1.0 / self.dt, dense, self._force
+        )
+        if self._force_records != n:
+            size = n + self._n_static_records
+            self._force_buf.set_float_buf(self._force[:size].reshape(-1))
+            self._force_records = n
+        pymunk.batch.set_space_bodies(self.space, _FORCE, self._force_buf)
 
     def step(self) -> None:
+        """One ``space.step(dt)``; then what carried contacts did in it is settled."""
         self.space.step(self.dt)
+        self._stepped = True
+        self._woken.clear()
+        if self._carried:
+            for key, tracked in self._carried.items():
+                if tracked and key not in self._kept:
+                    # pymunk would have reported this pair's separation in this step.
+                    self._untrack(key)
+            self._carried.clear()
+            self._kept.clear()
+        self._carried_walls.clear()
 
     def drain_contacts(self) -> list[tuple[int, int]]:
         out, self.contacts = self.contacts, []
