@@ -13,23 +13,42 @@ Seeded and offline: ``python benchmarks/bench_simulation.py [--quick]``.
    on the shipped scenarios, for the greedy and cfa planners (contact trigger, geodesic
    plans; point-robot scenarios simulated and planned as discs of the default radius, or
    of the largest radius that fits when that is smaller).
+3. Real runs (``--real``), end to end: the scenario library through
+   :func:`~swarmsim.simulation.run.simulate` (default settings, cfa plans), and generated
+   scenarios of 1,000 / 3,000 / 10,000 robots (``--sizes``) through the CLI,
+   ``swarmsim run SCEN --planner cfa --no-render -v`` in a subprocess under
+   ``/usr/bin/time -v``: wall time, peak RSS, and the run's own split (time inside
+   ``space.step`` and the rest of the same loop, from its log line).  A generated scenario
+   is the square of side ``3 sqrt(N)`` with 20 convex holes (``common.convex_hole_field``,
+   seed 1), N point robots placed uniformly (seed 7), robot 0 awake, simulated as discs of
+   radius 0.25 (speed 1, so ``dt`` = 1/16).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import re
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from common import convex_hole_field  # benchmarks/ is on sys.path as a script
 
 import swarmsim
+from swarmsim.pipeline import plan_scenario
 from swarmsim.schedule import Leg, Route, Schedule
+from swarmsim.simulation.radius import simulation_radius
 from swarmsim.simulation.run import default_radius, largest_radius, prepare
+from swarmsim.simulation.settings import SimulationSettings
 
 ROOT = Path(__file__).resolve().parent.parent
+#: Disc radius of the generated scenarios' simulation.
+SCALE_RADIUS = 0.25
 
 
 def _morton(ix: np.ndarray, iy: np.ndarray) -> np.ndarray:
@@ -185,13 +204,137 @@ def delays() -> None:
                 sys.stdout.flush()
 
 
+def scale_scenario(n: int, seed: int = 7) -> str:
+    """The TOML text of the generated scenario of ``n`` robots (module docstring, part 3)."""
+    side = 3.0 * math.sqrt(n)
+    dom = convex_hole_field(20, size=side, seed=1)
+
+    def ring(pts: np.ndarray) -> str:
+        return "[" + ", ".join(f"[{x:.6f}, {y:.6f}]" for x, y in pts.tolist()) + "]"
+
+    holes = ",\n    ".join(ring(h) for h in dom.holes)
+    return f"""[scenario]
+name = "scale_{n}"
+description = "{side:.1f} x {side:.1f} square, 20 convex holes, {n} uniform point robots"
+
+[domain]
+outer = {ring(dom.outer)}
+holes = [
+    {holes},
+]
+
+[robots]
+count = {n}
+placement = "uniform"
+seed = {seed}
+awake = [0]
+radius = 0.0
+speed = 1.0
+
+[simulation]
+radius = {SCALE_RADIUS}
+"""
+
+
+_LOOP = re.compile(
+    r"simulated (\d+) steps \(([\d.]+) time units\) in ([\d.]+) s \(space.step ([\d.]+) s\)"
+)
+
+
+def cli_run(scenario: Path) -> dict[str, float]:
+    """``swarmsim run --planner cfa --no-render`` in a subprocess: wall time, peak RSS, the
+    loop's split, the report's wake numbers."""
+    report = scenario.with_suffix(".report.json")
+    exe = Path(sys.executable).with_name("swarmsim")
+    cmd = ["/usr/bin/time", "-v", str(exe), "-v", "run", str(scenario), "--planner", "cfa"]
+    cmd += ["--no-render", "--report", str(report), "--quiet"]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr[-2000:]}")
+    rss = re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr)
+    loop = _LOOP.search(proc.stderr)
+    if rss is None or loop is None:
+        raise RuntimeError(f"no RSS or loop line in:\n{proc.stderr[-2000:]}")
+    rep = json.loads(report.read_text())
+    return {
+        "wall": wall,
+        "rss_mb": int(rss.group(1)) / 1024,
+        "steps": int(loop.group(1)),
+        "sim_time": float(loop.group(2)),
+        "loop": float(loop.group(3)),
+        "space_step": float(loop.group(4)),
+        "last_wake": float(rep["executed_makespan"]),
+        "never_woken": len(rep["never_woken"]),
+    }
+
+
+def _load() -> float:
+    return float(Path("/proc/loadavg").read_text().split()[0])
+
+
+def real_runs(sizes: list[int], library: bool) -> None:
+    print()
+    print(
+        "| scenario | robots | steps | wall (s) | peak RSS (MB) | loop (s) | space.step (s) | "
+        "outside / inside space.step | last wake | never woken | load |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    if library:
+        for path in sorted((ROOT / "scenarios").glob("*.toml")):
+            sc = swarmsim.load_scenario(path)
+            asked = SimulationSettings.from_layers(sc.simulation)
+            rad = simulation_radius(sc.instance, asked.radius).value
+            run = plan_scenario(sc, planner="cfa", radius=rad)
+            load = _load()
+            sim = prepare(sc.instance, run.schedule, asked, frames=False)
+            t0 = time.perf_counter()
+            rec = sim.execute()
+            wall = time.perf_counter() - t0
+            rep = rec.report()
+            out = sim.elapsed - sim.physics_seconds
+            print(
+                f"| {path.stem} | {rec.schedule.n_robots} | {sim.steps} | {wall:.2f} | - | "
+                f"{sim.elapsed:.2f} | {sim.physics_seconds:.2f} | "
+                f"{out / max(sim.physics_seconds, 1e-9):.0%} | "
+                f"{rep['executed_makespan']:.2f} | {len(rep['never_woken'])} | {load:.1f} |"
+            )
+            sys.stdout.flush()
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in sizes:
+            path = Path(tmp) / f"scale_{n}.toml"
+            path.write_text(scale_scenario(n))
+            load = _load()
+            r = cli_run(path)
+            out = r["loop"] - r["space_step"]
+            print(
+                f"| generated | {n:,} | {r['steps']:,} | {r['wall']:.1f} | {r['rss_mb']:,.0f} | "
+                f"{r['loop']:.1f} | {r['space_step']:.1f} | {out / r['space_step']:.0%} | "
+                f"{r['last_wake']:.1f} | {r['never_woken']} | {load:.1f} |"
+            )
+            sys.stdout.flush()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="100 and 1,000 robots only")
+    ap.add_argument("--real", action="store_true", help="real runs only (part 3)")
+    ap.add_argument(
+        "--sizes",
+        type=lambda s: [int(x) for x in s.split(",")],
+        default=[1000, 3000, 10000],
+        help="robots of the generated real runs (default 1000,3000,10000)",
+    )
+    ap.add_argument("--no-library", action="store_true", help="real runs: generated only")
     args = ap.parse_args()
+    if args.real:
+        real_runs(args.sizes, not args.no_library)
+        return
     sizes = [100, 1000] if args.quick else [100, 1000, 5000]
     timing(sizes, raw_steps=200)
     delays()
+    real_runs(args.sizes, not args.no_library)
 
 
 if __name__ == "__main__":

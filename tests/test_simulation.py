@@ -581,3 +581,69 @@ def test_peak_memory_does_not_grow_with_the_run(tmp_path: Path, where: str) -> N
     # 100 more time units make 2,000 more frames of 40 robots: 640 kB in float32, 1.3 MB in
     # float64; the peak may not grow by a tenth of that.
     assert long - short < 64_000, (short, long)
+
+
+# -- finished robots at rest --------------------------------------------------------------
+
+
+def _with_and_without_rest(
+    inst: swarmsim.Instance, sched: Schedule, **opts: object
+) -> list[tuple[Recording, object]]:
+    """The run with every awake robot a dynamic body (the reference), then the optimised one."""
+    from swarmsim.simulation.run import Simulation, prepare
+
+    out = []
+    for rest in (False, True):
+        base = prepare(inst, sched, **opts)  # type: ignore[arg-type]
+        sim = Simulation(base.inst, base.sched, base.settings, rest=rest)
+        out.append((sim.execute(), sim.world))
+    return out
+
+
+@pytest.mark.parametrize("ghost", [True, False])
+@pytest.mark.parametrize(("name", "planner"), [("office", "cfa"), ("corridor", "greedy")])
+def test_resting_robots_leave_the_run_unchanged(name: str, planner: str, ghost: bool) -> None:
+    inst, _ = _shipped(name)
+    sched = _plan(name, planner, "geodesic")
+    (ref, ref_world), (rec, world) = _with_and_without_rest(inst, sched, ghost=ghost)
+    assert ref_world.rested == 0 and world.rested > 0  # type: ignore[attr-defined]
+    # The same run: every frame and the report, to the last bit.
+    np.testing.assert_array_equal(rec.times, ref.times)
+    np.testing.assert_array_equal(rec.positions, ref.positions)
+    assert json.dumps(rec.report()) == json.dumps(ref.report())
+
+
+def _plough() -> tuple[swarmsim.Instance, Schedule]:
+    """Robot 0 wakes robot 1 and then walks through robots 2 and 3, awake from the start
+    with no route (so at rest), slightly off its line: it pushes both aside."""
+    dom = swarmsim.Domain([(0, 0), (30, 0), (30, 10), (0, 10)])
+    r = 0.4
+    pos = np.array([[2.0, 5.0], [5.0, 5.0], [10.0, 5.2], [14.0, 4.7]])
+    inst = swarmsim.Instance(dom, pos, awake=(0, 2, 3), radius=r)
+    touch = pos[1] - np.array([2 * r, 0.0])
+    legs = (Leg(1, [pos[0], touch]), Leg(None, [touch, (27.0, 5.0)]))
+    routes = [Route(0, legs)] + [Route(i, ()) for i in (1, 2, 3)]
+    sched = Schedule.from_routes(
+        planner="hand",
+        metric="geodesic",
+        robots=pos,
+        steiner=[False] * 4,
+        awake=inst.awake,
+        radius=r,
+        speed=1.0,
+        routes=routes,
+    )
+    swarmsim.verify(sched, inst)
+    return inst, sched
+
+
+def test_a_resting_robot_is_pushed_as_a_dynamic_one() -> None:
+    inst, sched = _plough()
+    opts = {"finish_routes": True, "frame_rate": 20.0}
+    (ref, _), (rec, world) = _with_and_without_rest(inst, sched, **opts)
+    assert world.rested >= 2 and world.stirred >= 2  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(rec.positions, ref.positions)
+    assert json.dumps(rec.report()) == json.dumps(ref.report())
+    # The push did happen: robots 2 and 3 end well away from where they rested.
+    moved = np.hypot(*(rec.positions[-1, 2:] - inst.positions[2:]).T)
+    assert (moved > 0.4).all(), moved

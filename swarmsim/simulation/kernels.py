@@ -25,7 +25,17 @@ import math
 import numba
 import numpy as np
 
-__all__ = ["block", "drive_forces", "gather_state", "progress", "steer"]
+__all__ = [
+    "any_near",
+    "block",
+    "bucket",
+    "drive_forces",
+    "gather_state",
+    "idle_records",
+    "near_resting",
+    "progress",
+    "steer",
+]
 
 _jit = numba.njit(cache=True, nogil=True)
 
@@ -313,3 +323,101 @@ def drive_forces(records, record_robot, n_dynamic, slot, cmd, inv_dt, dense, for
         else:
             force_out[k, 0] = vx * neg
             force_out[k, 1] = vy * neg
+
+
+@_jit
+def idle_records(records, record_robot, n_dynamic, slot, out):
+    """Awake robots without a command whose velocity is exactly zero; returns how many.
+
+    Parameters
+    ----------
+    records : float64 (R, 4)
+    record_robot : int64 (>= n_dynamic,)
+    n_dynamic : int
+    slot : int64 (M,)
+        -1 for robots without a command.
+    out : int64 (>= n_dynamic,)
+        The robots found, in record order.
+    """
+    n = 0
+    for k in range(n_dynamic):
+        i = record_robot[k]
+        if slot[i] < 0 and records[k, 2] == 0.0 and records[k, 3] == 0.0:
+            out[n] = i
+            n += 1
+    return n
+
+
+@_jit
+def bucket(cx, cy, mask):
+    """The hash bucket of grid cell ``(cx, cy)`` among ``mask + 1`` (a power of two)."""
+    return ((cx * 73856093) ^ (cy * 19349663)) & mask
+
+
+@_jit
+def near_resting(records, first, n_dynamic, dt, margin, cell, rest_at, head, nxt, claimed, out):
+    """Resting robots a dynamic body may touch in the next step; returns how many.
+
+    A body at ``p`` with velocity ``v`` is, after the next step, within ``|v| dt`` of
+    ``p + v dt`` plus what the contact solver's position correction adds (less than the
+    radius); ``margin`` (4 r) covers that and the other disc.  Resting robots are hashed
+    into square cells of side ``cell`` (buckets ``head``, chains ``nxt``).
+
+    Parameters
+    ----------
+    records : float64 (R, 4)
+    first, n_dynamic : int
+        The records to look from.
+    dt, margin, cell : float
+    rest_at : float64 (M, 2)
+        Where each resting robot is.
+    head : int64 (T,), nxt : int64 (M,)
+        Bucket heads (T a power of two) and chains; -1 ends a chain.
+    claimed : bool (M,)
+        Robots already found (set here for the ones found).
+    out : int64 (M,)
+        The resting robots found.
+    """
+    mask = head.shape[0] - 1
+    n = 0
+    for k in range(first, n_dynamic):
+        vx = records[k, 2]
+        vy = records[k, 3]
+        ax = records[k, 0] + vx * dt
+        ay = records[k, 1] + vy * dt
+        reach = margin + math.sqrt(vx * vx + vy * vy) * dt
+        reach2 = reach * reach
+        x0 = math.floor((ax - reach) / cell)
+        x1 = math.floor((ax + reach) / cell)
+        y0 = math.floor((ay - reach) / cell)
+        y1 = math.floor((ay + reach) / cell)
+        for cx in range(x0, x1 + 1):
+            for cy in range(y0, y1 + 1):
+                q = head[bucket(cx, cy, mask)]
+                while q >= 0:
+                    if not claimed[q]:
+                        dx = rest_at[q, 0] - ax
+                        dy = rest_at[q, 1] - ay
+                        if dx * dx + dy * dy < reach2:
+                            claimed[q] = True
+                            out[n] = q
+                            n += 1
+                    q = nxt[q]
+    return n
+
+
+@_jit
+def any_near(records, record_robot, n_dynamic, dt, margin, x, y, skip):
+    """Whether a dynamic body other than robot ``skip`` may come within reach of ``(x, y)``
+    in the next step (the test of :func:`near_resting`, for one point)."""
+    for k in range(n_dynamic):
+        if record_robot[k] == skip:
+            continue
+        vx = records[k, 2]
+        vy = records[k, 3]
+        dx = records[k, 0] + vx * dt - x
+        dy = records[k, 1] + vy * dt - y
+        reach = margin + math.sqrt(vx * vx + vy * vy) * dt
+        if dx * dx + dy * dy < reach * reach:
+            return True
+    return False

@@ -248,6 +248,10 @@ class Simulation:
     frames : FrameBuffer, FrameFile or bool
         Where the frames go: a frame store, True for a :class:`FrameBuffer` sized for the
         plan (the default), False for no frames.
+    rest : bool
+        Robots whose route is finished leave pymunk's dynamic bodies while nothing can move
+        them (:meth:`World.settle <swarmsim.simulation.world.World.settle>`; the default).
+        False keeps them dynamic: the reference run the tests compare against.
     """
 
     def __init__(
@@ -257,6 +261,7 @@ class Simulation:
         settings: RunSettings,
         *,
         frames: FrameBuffer | FrameFile | bool = True,
+        rest: bool = True,
     ) -> None:
         self.inst = inst
         self.sched = sched
@@ -280,6 +285,7 @@ class Simulation:
             ghost=settings.ghost,
             dt=self.dt,
             iterations=settings.iterations,
+            rest=rest,
         )
         tol = 1e-9 * inst.domain.diagonal
         self.routes = Routes(sched, tol=max(tol, 1e-6 * self.r))
@@ -481,8 +487,10 @@ class Simulation:
         """1. Read positions and velocities; record the frames due; measure wall contacts."""
         world = self.world
         if self.frame_store is not None:
-            self._prev, self._pos = self._pos, self._prev
+            np.copyto(self._prev, self._pos)
         world.read(self._pos, self._vel, self._ahead)
+        if world.settle(self.ctrl.slot):
+            world.read(self._pos, self._vel, self._ahead)
         if self.frame_store is not None and self._next_frame <= t + 1e-9 * self.dt:
             self._record_frames(t)
         if world.wall_pairs:
@@ -594,10 +602,11 @@ class Simulation:
             stuck_mask[ctrl.ids[stuck_now]] = True
         reason = self.reason or "stopped"
         log.info(
-            "simulated %d steps (%.2f time units) in %.2f s: %.0f steps/s; %s",
+            "simulated %d steps (%.2f time units) in %.2f s (space.step %.2f s): %.0f steps/s; %s",
             n,
             t,
             self.elapsed,
+            self.physics_seconds,
             n / self.elapsed if self.elapsed > 0 else math.inf,
             reason,
         )

@@ -75,6 +75,8 @@ _FORCE = pymunk.batch.BodyFields.FORCE
 _NO_PAIRS = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
 #: Segment queries that see walls only (robots never block sight).
 WALLS_ONLY = pymunk.ShapeFilter(mask=_WALL_CAT)
+# Steps before a robot that could not rest is looked at again.
+_RETRY = 50
 
 
 class World:
@@ -95,6 +97,9 @@ class World:
         The fixed time step.
     iterations : int
         Solver iterations per step (pymunk's default is 10).
+    rest : bool
+        Robots at rest leave the dynamic bodies (:meth:`settle`; the default).  False keeps
+        every awake robot a dynamic body: the reference the tests compare runs against.
 
     Attributes
     ----------
@@ -129,12 +134,14 @@ class World:
         ghost: bool,
         dt: float,
         iterations: int = 10,
+        rest: bool = True,
     ) -> None:
         if radius <= 0:
             raise ValueError("the simulation radius must be > 0")
         self.radius = float(radius)
         self.dt = float(dt)
         self.ghost = bool(ghost)
+        self.rest = bool(rest)
         home = np.array(positions, dtype=np.float64).reshape(-1, 2)
         home.setflags(write=False)
         self.home = home
@@ -151,6 +158,7 @@ class World:
         self._listen()
         self._add_sleepers()
         self._index_records()
+        self._prepare_rest()
         for j in np.flatnonzero(awake).tolist():
             self.wake(j)
 
@@ -213,6 +221,33 @@ class World:
         self._force_records = -1  # records the force buffer was set up for
         self._state_buf = pymunk.batch.Buffer()
         self._records = np.zeros((0, 4))
+
+    def _prepare_rest(self) -> None:
+        """Resting robots: where they are, their stand-in circles, and (physical mode) the
+        hash grid that finds those a moving body may touch."""
+        n = self.n
+        self.resting = np.zeros(n, dtype=bool)
+        self.n_resting = 0
+        #: Where robots that are not dynamic bodies are: home for sleepers, the rest point
+        #: for resting robots.
+        self.rest_at = self.home.copy()
+        self._stand_in: dict[int, pymunk.Circle] = {}
+        self._record_of = np.full(n, -1, dtype=np.int64)
+        self._idle = np.zeros(n, dtype=np.int64)
+        self._next_check = np.zeros(n, dtype=np.int64)  # step before which not to retry
+        self._reach = 4.0 * self.radius
+        self._cell = self._reach
+        size = 1 << max(4, int(2 * n).bit_length())
+        self._head = np.full(size, -1, dtype=np.int64)
+        self._next = np.full(n, -1, dtype=np.int64)
+        self._bucket_of = np.full(n, -1, dtype=np.int64)
+        self._claimed = np.zeros(n, dtype=bool)
+        self._found = np.zeros(n, dtype=np.int64)
+        self.steps = 0
+        #: Robots put to rest, and resting robots brought back because a moving body came
+        #: near (physical mode), over the run.
+        self.rested = 0
+        self.stirred = 0
 
     def _listen(self) -> None:
         """The collision handlers, the event lists they fill, and the carried contacts."""
@@ -324,9 +359,25 @@ class World:
         self.shapes[i] = shape
         self.bodies[i] = body
         self.awake[i] = True
-        self.record_robot[self.n_dynamic] = i
-        self.n_dynamic += 1
+        self._add_record(i)
         self._woken.add(i)
+
+    def _add_record(self, i: int) -> None:
+        # pymunk appends a body added to the space to its dynamic bodies.
+        self.record_robot[self.n_dynamic] = i
+        self._record_of[i] = self.n_dynamic
+        self.n_dynamic += 1
+
+    def _drop_record(self, i: int) -> None:
+        # pymunk removes a body from its dynamic bodies by moving the last one into its
+        # place (cpArrayDeleteObj).
+        k, last = int(self._record_of[i]), self.n_dynamic - 1
+        moved = int(self.record_robot[last])
+        self.record_robot[k] = moved
+        self._record_of[moved] = k
+        self.record_robot[last] = -1
+        self._record_of[i] = -1
+        self.n_dynamic = last
 
     def _carry(self, i: int, old: pymunk.Shape) -> None:
         """Note the contacts of robot ``i``'s sleeping circle ``old``, about to be swapped."""
@@ -340,6 +391,139 @@ class World:
             # Only a pair that pymunk had under an awake-asleep handler is separated by it.
             tracked = bool(self.awake[j]) and j not in self._woken
             self._carried[key] = self._carried.get(key, False) or tracked
+
+    # -- resting ----------------------------------------------------------------------
+    def settle(self, slot: NDArray[np.int64]) -> bool:
+        """After :meth:`read`: robots at rest leave the dynamic bodies, and (physical mode)
+        resting robots a moving body may touch in the next step come back.
+
+        A robot rests when it has no command (``slot`` -1), its velocity is exactly zero
+        and pymunk solved no contact of it in the last step: then its next steps would
+        leave it exactly where it is (zero force, no contact impulse, no position
+        correction), until something touches it.  In ghost mode nothing can (awake robots
+        pass through each other, sleepers are static); in physical mode a resting robot
+        comes back as the dynamic body it was as soon as a dynamic body comes within
+        ``4 r + |v| dt`` of it, before the step in which they could touch.  A resting
+        robot is a static circle in the meantime, and costs the step and the batch calls
+        nothing.  Returns whether the dynamic bodies changed (then :meth:`read` again).
+        """
+        self.steps += 1
+        if not self.rest:
+            return False
+        if self.n_resting and not self.ghost and self._stir_near():
+            return True  # the records read are stale: rest no one before the next read
+        records, n_dyn = self._records, self.n_dynamic
+        n = kernels.idle_records(records, self.record_robot, n_dyn, slot, self._idle)
+        due = [i for i in self._idle[:n].tolist() if self.steps >= self._next_check[i]]
+        if not due:
+            return False
+        # Resting robots reorders the records: test against the records as read.
+        order, where = self.record_robot.copy(), self._record_of.copy()
+        changed = False
+        for i in due:
+            x, y = records[where[i], :2].tolist()
+            if self._touching(i) or (
+                not self.ghost
+                and kernels.any_near(records, order, n_dyn, self.dt, self._reach, x, y, i)
+            ):
+                self._next_check[i] = self.steps + _RETRY
+                continue
+            self._rest(i)
+            changed = True
+        return changed
+
+    def _touching(self, i: int) -> bool:
+        """Whether pymunk solved a contact of robot ``i`` in the last step."""
+        body = self.bodies[i]
+        assert body is not None
+        found: list[pymunk.Arbiter] = []
+        body.each_arbiter(found.append)
+        return bool(found)
+
+    def _rest(self, i: int) -> None:
+        """Robot ``i``'s body leaves the space; a static circle stands in for it."""
+        body, shape = self.bodies[i], self.shapes[i]
+        assert body is not None
+        x, y = body.position
+        self._swapping = True
+        try:
+            self.space.remove(shape, body)
+        finally:
+            self._swapping = False
+        stand = pymunk.Circle(self.space.static_body, self.radius, offset=(x, y))
+        stand.friction = 0.0
+        stand.elasticity = 0.0
+        stand.collision_type = AWAKE
+        stand.filter = self._awake_filter
+        self.space.add(stand)
+        self._robot_of[stand] = i
+        self._stand_in[i] = stand
+        self._drop_record(i)
+        self.resting[i] = True
+        self.n_resting += 1
+        self.rested += 1
+        self.rest_at[i] = (x, y)
+        if not self.ghost:
+            mask = len(self._head) - 1
+            b = int(kernels.bucket(math.floor(x / self._cell), math.floor(y / self._cell), mask))
+            self._next[i] = self._head[b]
+            self._head[b] = i
+            self._bucket_of[i] = b
+
+    def stir(self, i: int) -> None:
+        """Bring resting robot ``i`` back as the dynamic body it was (call between steps)."""
+        if not self.resting[i]:
+            return
+        stand = self._stand_in.pop(i)
+        if self._stepped:
+            self._carry(i, stand)
+        self._swapping = True
+        try:
+            self.space.remove(stand)
+        finally:
+            self._swapping = False
+        del self._robot_of[stand]
+        body = self.bodies[i]
+        assert body is not None
+        self.space.add(body, self.shapes[i])
+        self._add_record(i)
+        self.resting[i] = False
+        self.n_resting -= 1
+        b = int(self._bucket_of[i])
+        if b >= 0:
+            q = int(self._head[b])
+            if q == i:
+                self._head[b] = self._next[i]
+            else:
+                while int(self._next[q]) != i:
+                    q = int(self._next[q])
+                self._next[q] = self._next[i]
+            self._next[i] = -1
+            self._bucket_of[i] = -1
+
+    def _stir_near(self) -> bool:
+        """Stir the resting robots a dynamic body may touch in the next step, and those the
+        stirred ones may touch in turn; returns whether any was stirred."""
+        sources, first, last = self._records, 0, self.n_dynamic
+        stirred = False
+        while True:
+            n = kernels.near_resting(
+                sources, first, last, self.dt, self._reach, self._cell, self.rest_at,
+                self._head, self._next, self._claimed, self._found,
+            )  # fmt: skip
+            if not n:
+                return stirred
+            found = self._found[:n].copy()
+            self._claimed[found] = False
+            for q in found.tolist():
+                self.stir(q)
+            self.stirred += n
+            stirred = True
+            # The stirred robots stand where they rested; what rests near them may be
+            # pushed by them.
+            sources = np.zeros((n, 4))
+            sources[:, :2] = self.rest_at[found]
+            first, last = 0, n
 
     def read(
         self, pos: NDArray[np.float64], vel: NDArray[np.float64], ahead: NDArray[np.float64]
@@ -358,7 +542,7 @@ class World:
 
     def positions(self) -> NDArray[np.float64]:
         """Current disc centres, shape (M, 2) (a fresh array)."""
-        pos = self.home.copy()
+        pos = self.rest_at.copy()
         vel = np.zeros_like(pos)
         self.read(pos, vel, np.empty_like(pos))
         return pos
