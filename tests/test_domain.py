@@ -16,11 +16,13 @@ from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
 from swarmsim import Domain, InvalidDomainError, SwarmsimError
-from swarmsim.geometry.domain import FreeSpace
+from swarmsim.geometry.domain import QUAD_SEGS, FreeSpace
 from swarmsim.geometry.rings import signed_area
 
 SQ = [(0, 0), (10, 0), (10, 10), (0, 10)]
 NAN, INF = float("nan"), float("inf")
+# Absolute rounding allowance of computed coordinates and distances, per unit of diagonal.
+ROUNDING = 1e-14
 
 
 def _raises(match: str, outer, holes=()) -> InvalidDomainError:
@@ -244,7 +246,7 @@ def test_hole_collinear_vertices_are_dropped() -> None:
     assert dom.n_vertices == 8
 
 
-@S.fast(100)
+@S.examples(100)
 @given(st.data())
 def test_noisy_rings_normalise_to_the_same_domain(data: st.DataObject) -> None:
     dom = data.draw(st.one_of(S.grid_domains(), S.l_shapes(), S.u_shapes(), S.combs(), S.spirals()))
@@ -265,7 +267,7 @@ def test_equal_domains_from_any_start_vertex_or_orientation() -> None:
     assert Domain(SQ[::-1]) == a
 
 
-@S.fast(80)
+@S.examples(80)
 @given(S.domains())
 def test_normalised_rings_are_clean(dom: Domain) -> None:
     for k, ring in enumerate((dom.outer, *dom.holes)):
@@ -287,7 +289,7 @@ def test_normalised_rings_are_clean(dom: Domain) -> None:
 # -- round trips, equality, hashing -------------------------------------------------------------
 
 
-@S.fast(100)
+@S.examples(100)
 @given(S.domains())
 def test_round_trips(dom: Domain) -> None:
     gj = dom.to_geojson()
@@ -308,7 +310,7 @@ def test_round_trips(dom: Domain) -> None:
     assert len({dom, *variants}) == 1
 
 
-@S.fast(60)
+@S.examples(60)
 @given(S.integer_domains())
 def test_wkt_round_trip_on_the_grid(dom: Domain) -> None:
     wkt = dom.to_wkt()
@@ -384,7 +386,7 @@ def _check_free_space_arrays(fs: FreeSpace) -> None:
     assert fs.component.shape == fs.reflex.shape == (v,)
 
 
-@S.fast(60)
+@S.examples(60)
 @given(S.domains(), st.sampled_from([0.0, 0.1, 0.3]))
 def test_free_space_structure(dom: Domain, radius: float) -> None:
     fs = dom.free_space(radius)
@@ -397,11 +399,14 @@ def test_free_space_structure(dom: Domain, radius: float) -> None:
         assert np.array_equal(fs.vertices, S.ring_vertices(dom))
     else:
         assert dom.polygon.covers(fs.polygon)
-        # every vertex of F is r from the walls of P, up to the chords that approximate the
-        # arcs (a vertex where a chord meets a straight part can be a little closer)
+        # Every vertex of F is r from the walls of P, or beyond a round corner on the
+        # polygonal arc around it, at most r / cos(pi / 32) away; no point of F's boundary
+        # (GEOS: exact segment-to-segment distance) is closer than r.
         clearance = shapely.distance(dom.polygon.boundary, shapely.points(fs.vertices))
-        assert (clearance <= radius * (1 + 1e-9)).all()
-        assert (clearance >= radius * 0.99).all()
+        assert (clearance <= radius / math.cos(math.pi / (4 * QUAD_SEGS)) * (1 + 1e-9)).all()
+        assert (clearance >= radius * (1 - 1e-9) - ROUNDING * dom.diagonal).all()
+        gap = shapely.distance(dom.polygon.boundary, fs.polygon.boundary)
+        assert gap >= radius * (1 - 1e-9) - ROUNDING * dom.diagonal
     # Reflex vertices, independently: the interior angle exceeds a half turn exactly when
     # the turn (prev -> v -> next) is clockwise, since the interior is on the left.
     p, q, n = fs.vertices[fs.prv], fs.vertices, fs.vertices[fs.nxt]

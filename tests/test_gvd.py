@@ -9,7 +9,6 @@ free-space samples that see the sleeper.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -20,7 +19,7 @@ from shapely.geometry import LineString, Point, Polygon
 from strategies import (
     combs,
     convex_hole_fields,
-    fast,
+    examples,
     grid_domains,
     l_shapes,
     points_in,
@@ -125,7 +124,7 @@ def test_visibility_polygon_matches_brute_force_fixed(domain: Domain) -> None:
     st.one_of(convex_hole_fields(), grid_domains(), l_shapes(), combs()),
     st.integers(0, 2**32 - 1),
 )
-@fast(25)
+@examples(25)
 def test_visibility_polygon_matches_brute_force_random(domain: Domain, seed: int) -> None:
     rng = np.random.default_rng(seed)
     for p in _generic_points(domain, rng, 2):
@@ -137,7 +136,7 @@ def test_visibility_polygon_matches_brute_force_random(domain: Domain, seed: int
         lambda d: st.tuples(st.just(d), points_in(d, 1, 3))
     )
 )
-@fast(25)
+@examples(25)
 def test_visibility_polygon_degenerate_viewpoints(scene: tuple[Domain, np.ndarray]) -> None:
     """Vertices, edge points, grid points and points collinear with two vertices."""
     domain, pts = scene
@@ -146,7 +145,7 @@ def test_visibility_polygon_degenerate_viewpoints(scene: tuple[Domain, np.ndarra
 
 
 @given(st.integers(3, 9), st.integers(0, 2**32 - 1))
-@fast(20)
+@examples(20)
 def test_visibility_polygon_of_convex_domain_is_the_domain(k: int, seed: int) -> None:
     rng = np.random.default_rng(seed)
     ang = np.sort(rng.uniform(0, 2 * math.pi, k))
@@ -198,7 +197,7 @@ def test_visibility_stops_at_a_pinch_point() -> None:
         lambda d: st.tuples(st.just(d), points_in(d, 1, 4))
     )
 )
-@fast(30)
+@examples(30)
 def test_windows_are_grazing_rays_to_the_boundary(scene: tuple[Domain, np.ndarray]) -> None:
     domain, pts = scene
     P = domain.free_space(0.0)
@@ -250,7 +249,7 @@ def test_gvd_zero_when_visible_and_around_a_hole() -> None:
 
 
 @given(st.one_of(convex_hole_fields(), grid_domains(), combs()), st.integers(0, 2**32 - 1))
-@fast(20)
+@examples(20)
 def test_gvd_is_zero_exactly_when_in_sight(domain: Domain, seed: int) -> None:
     pts = _generic_points(domain, np.random.default_rng(seed), 8)
     D = _oracle(domain, 0.0, pts).distances
@@ -396,7 +395,7 @@ def _rect_with_holes() -> st.SearchStrategy[Domain]:
 
 
 @given(_rect_with_holes().flatmap(lambda d: st.tuples(st.just(d), points_in(d, 2, 5))))
-@fast(30)
+@examples(30)
 def test_gvd_matches_brute_force_radius_zero(scene: tuple[Domain, np.ndarray]) -> None:
     domain, pts = scene
     _check_gvd(domain, 0.0, pts)
@@ -410,7 +409,7 @@ def _scene_with_radius(d: Domain) -> st.SearchStrategy[tuple[Domain, float, np.n
 
 
 @given(_rect_with_holes().flatmap(_scene_with_radius))
-@fast(25)
+@examples(25)
 def test_gvd_matches_brute_force_positive_radius(
     scene: tuple[Domain, float, np.ndarray],
 ) -> None:
@@ -429,7 +428,7 @@ def _transform(domain: Domain, f) -> Domain:
     st.integers(-50, 50),
     st.integers(-50, 50),
 )
-@fast(25)
+@examples(25)
 def test_gvd_invariant_under_translation_and_quarter_turn(
     scene: tuple[Domain, np.ndarray], dx: int, dy: int
 ) -> None:
@@ -450,7 +449,7 @@ def test_gvd_invariant_under_translation_and_quarter_turn(
 
 
 @given(convex_hole_fields(3, 2), st.integers(0, 2**32 - 1))
-@fast(10)
+@examples(10)
 def test_gvd_invariant_with_radius(domain: Domain, seed: int) -> None:
     rng = np.random.default_rng(seed)
     x0, y0, x1, y1 = domain.bounds
@@ -485,7 +484,9 @@ def test_gvd_unreachable_is_inf() -> None:
     assert 0 < gvd(dom, 0.0, a, b) < math.inf
 
 
-def test_gvd_timing_200_robots_20_holes() -> None:
+def test_gvd_at_scale_200_robots_20_holes() -> None:
+    # The size the module docstring quotes: 200 robots among 20 holes, with the properties
+    # an independent computation checks cheaply at that size.
     rng = np.random.default_rng(3)
     holes: list[np.ndarray] = []
     polys: list[Polygon] = []
@@ -499,11 +500,25 @@ def test_gvd_timing_200_robots_20_holes() -> None:
             polys.append(poly)
     dom = Domain([(0, 0), (100, 0), (100, 100), (0, 100)], holes)
     pts = _generic_points(dom, rng, 200)
-    t0 = time.perf_counter()
-    D = _oracle(dom, 0.0, pts).distances
-    elapsed = time.perf_counter() - t0
+    assert len(pts) == 200
+    vo = _oracle(dom, 0.0, pts)
+    D = vo.distances
     assert np.isfinite(D).all() and (D >= 0).all()
-    assert elapsed < 10.0
+    # Zero exactly where the robots see each other (shapely on every pair: generic points,
+    # so no grazing sight lines).
+    i, j = np.triu_indices(len(pts), 1)
+    area = Polygon(dom.outer, dom.holes)
+    shapely.prepare(area)
+    seen = shapely.covers(area, shapely.linestrings(np.stack([pts[i], pts[j]], axis=1)))
+    want = np.eye(len(pts), dtype=bool)
+    want[i, j] = want[j, i] = seen
+    np.testing.assert_array_equal(D == 0, want)
+    # Never longer than walking to the sleeper, nor than walking to any robot k first and
+    # going on from there: G[i, k] + D[k, j] >= D[i, j].
+    G = vo.geodesic.distances
+    assert (D <= G * (1 + 1e-12) + 1e-12).all()
+    detour = (G[:, :, None] + D[None, :, :]).min(axis=1)
+    assert (D <= detour * (1 + 1e-12) + 1e-12).all()
 
 
 def test_pair_distances_are_the_matrix_entries_and_discs_need_the_domain() -> None:

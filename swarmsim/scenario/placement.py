@@ -28,6 +28,7 @@ from shapely.geometry import MultiPolygon, Polygon
 
 from swarmsim.errors import ScenarioError
 from swarmsim.geometry.domain import Domain, FreeSpace
+from swarmsim.instance import POINT_DISC_FRACTION
 
 __all__ = ["DEFAULT_CLUSTERS", "PLACEMENTS", "Generator", "generate_robots"]
 
@@ -110,8 +111,14 @@ def generate_robots(
     radius: float,
     gen: Generator,
     path: str | None,
+    sim_radius: float | None = None,
 ) -> NDArray[np.float64]:
     """Positions of the generated robots, in the order they are added.
+
+    Point robots keep the clearance of the discs they are simulated as (``sim_radius``, or
+    :data:`~swarmsim.instance.POINT_DISC_FRACTION` of the diagonal) from the walls, in the
+    free space for that radius, and by default twice that from one another, so that a
+    scenario that plans also runs; unless no free space is left at that radius.
 
     Parameters
     ----------
@@ -125,6 +132,8 @@ def generate_robots(
     gen : Generator
     path : str or None
         The scenario file, for error messages.
+    sim_radius : float, optional
+        The ``[simulation] radius`` of the scenario, when it sets one.
 
     Returns
     -------
@@ -145,10 +154,21 @@ def generate_robots(
         )
     part = _target_part(fs, explicit, awake)
     shapely.prepare(part)
+    keep, keep_part = radius, part
+    if radius == 0:
+        keep = sim_radius if sim_radius is not None else POINT_DISC_FRACTION * domain.diagonal
+        sim = domain.free_space(keep)
+        if sim.is_empty:
+            keep = 0.0
+        else:
+            keep_part = _target_part(sim, explicit, awake)
+            shapely.prepare(keep_part)
     spacing = gen.spacing
     if spacing is None:
-        spacing = max(2 * radius, domain.diagonal * _SPACING_FRACTION)
-    accept = _acceptor(domain, part, radius)
+        spacing = max(2 * keep, domain.diagonal * _SPACING_FRACTION)
+    # Candidates are drawn over ``part`` (the same draws as without the clearance), accepted
+    # in the component of the free space at the kept clearance.
+    accept = _acceptor(domain, keep_part, keep)
     rng = np.random.default_rng(gen.seed)
     if gen.placement == "grid":
         pts = _place_grid(part, accept, explicit, gen.count, spacing, rng)
@@ -163,6 +183,8 @@ def generate_robots(
         )
     if len(pts) < gen.count:
         where = "the reachable free space" + (f" (radius {radius!r})" if radius else "")
+        if radius == 0 and keep > 0:
+            where += f" {keep:.6g} from the walls (the radius point robots are simulated at)"
         raise ScenarioError(
             f"cannot place {gen.count} robots at least {spacing:.6g} apart in {where} with "
             f"placement {gen.placement!r}; only {len(pts)} fit. Lower robots.count, "
@@ -183,8 +205,7 @@ def _acceptor(
     def accept(pts: NDArray[np.float64]) -> NDArray[np.bool_]:
         ok = np.asarray(shapely.intersects_xy(part, pts[:, 0], pts[:, 1]), dtype=bool)
         if radius > 0 and ok.any():
-            # F's arcs are chords that cut slightly inside the true offset curve, so a point
-            # of F can be a little closer than r to a hole's corner: check the distance.
+            # F is eroded by a hair less than r: check the distance as Instance does, exactly.
             idx = np.flatnonzero(ok)
             ok[idx] = shapely.distance(boundary, shapely.points(pts[idx])) >= radius
         return ok

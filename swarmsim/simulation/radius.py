@@ -23,7 +23,7 @@ from scipy.spatial import cKDTree
 
 from swarmsim.errors import InvalidInstanceError, SimulationError
 from swarmsim.geometry.domain import Domain
-from swarmsim.instance import Instance
+from swarmsim.instance import POINT_DISC_FRACTION, Instance
 
 __all__ = [
     "RADIUS_FRACTION",
@@ -38,7 +38,7 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 #: The default simulation radius of point-robot scenarios, as a fraction of the diagonal.
-RADIUS_FRACTION = 0.005
+RADIUS_FRACTION = POINT_DISC_FRACTION
 # Discs may touch walls and each other within this relative slack.
 _SLACK = 1e-9
 
