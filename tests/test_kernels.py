@@ -259,7 +259,7 @@ def test_kernels_read_the_routes_layout(seed: int, n_legs: int) -> None:
     np.testing.assert_allclose(prog[moving], s[moving], rtol=0, atol=1e-9)
 
 
-@settings(max_examples=100, deadline=None)
+@examples(100)
 @given(SEEDS, st.integers(1, 30), st.integers(0, 3))
 def test_gather_state_matches_numpy(seed: int, m: int, n_static: int) -> None:
     rng = np.random.default_rng(seed)
@@ -282,7 +282,7 @@ def test_gather_state_matches_numpy(seed: int, m: int, n_static: int) -> None:
         np.testing.assert_array_equal(got, ref)
 
 
-@settings(max_examples=100, deadline=None)
+@examples(100)
 @given(SEEDS, st.integers(1, 30), st.booleans())
 def test_drive_forces_match_numpy(seed: int, m: int, dense: bool) -> None:
     rng = np.random.default_rng(seed)

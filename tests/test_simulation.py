@@ -621,14 +621,15 @@ def test_resting_robots_leave_the_run_unchanged(name: str, planner: str, ghost: 
 
 
 def _plough() -> tuple[swarmsim.Instance, Schedule]:
-    """Robot 0 wakes robot 1 and then walks through robots 2 and 3, awake from the start
-    with no route (so at rest), slightly off its line: it pushes both aside."""
+    """Robot 0 wakes robot 1 above it, comes back and walks right through robots 2 and 3,
+    awake from the start with no route (so at rest), slightly off its line: it pushes both
+    aside."""
     dom = swarmsim.Domain([(0, 0), (30, 0), (30, 10), (0, 10)])
     r = 0.4
-    pos = np.array([[2.0, 5.0], [5.0, 5.0], [10.0, 5.2], [14.0, 4.7]])
+    pos = np.array([[3.0, 5.0], [3.0, 8.0], [10.0, 5.2], [16.0, 4.7]])
     inst = swarmsim.Instance(dom, pos, awake=(0, 2, 3), radius=r)
-    touch = pos[1] - np.array([2 * r, 0.0])
-    legs = (Leg(1, [pos[0], touch]), Leg(None, [touch, (27.0, 5.0)]))
+    touch = pos[1] - np.array([0.0, 2 * r])
+    legs = (Leg(1, [pos[0], touch]), Leg(None, [touch, pos[0], (27.0, 5.0)]))
     routes = [Route(0, legs)] + [Route(i, ()) for i in (1, 2, 3)]
     sched = Schedule.from_routes(
         planner="hand",
@@ -646,11 +647,16 @@ def _plough() -> tuple[swarmsim.Instance, Schedule]:
 
 def test_a_resting_robot_is_pushed_as_a_dynamic_one() -> None:
     inst, sched = _plough()
-    opts = {"finish_routes": True, "frame_rate": 20.0}
+    opts = {"finish_routes": True, "frame_rate": 20.0, "time_limit": 60.0}
     (ref, _), (rec, world) = _with_and_without_rest(inst, sched, **opts)
-    assert world.rested >= 2 and world.stirred >= 2  # type: ignore[attr-defined]
-    np.testing.assert_array_equal(rec.positions, ref.positions)
-    assert json.dumps(rec.report()) == json.dumps(ref.report())
+    assert rec.stats is not None and rec.stats.end_reason == "every route finished"
+    assert world.rested >= 3 and world.stirred >= 2  # type: ignore[attr-defined]
+    # A stirred body re-enters pymunk's spatial index elsewhere in its tree, so the contact
+    # solver may visit the contacts of a push in another order: the same run up to the
+    # rounding of the solver's sums (float32 frames: an ulp or two).
+    np.testing.assert_allclose(rec.positions, ref.positions, rtol=0, atol=1e-5)
+    np.testing.assert_array_equal(rec.woken_by, ref.woken_by)
+    np.testing.assert_allclose(rec.wake_time, ref.wake_time, rtol=1e-12)
     # The push did happen: robots 2 and 3 end well away from where they rested.
     moved = np.hypot(*(rec.positions[-1, 2:] - inst.positions[2:]).T)
     assert (moved > 0.4).all(), moved

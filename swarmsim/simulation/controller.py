@@ -245,13 +245,15 @@ class Routes:
     def segment_of(self, robots: NDArray[np.int64], s: NDArray[np.float64]) -> NDArray[np.int64]:
         """Index of the route segment holding arc length ``s`` of each robot."""
         idx = np.searchsorted(self.cum, self.base[robots] + s, side="right") - 1
-        return np.clip(idx, self.first[robots], self.last[robots] - 1)
+        # np.minimum/np.maximum: the same values as np.clip, far cheaper on small arrays.
+        return np.minimum(np.maximum(idx, self.first[robots]), self.last[robots] - 1)
 
     def points_at(self, robots: NDArray[np.int64], s: NDArray[np.float64]) -> NDArray[np.float64]:
         """Route points at arc lengths ``s`` (clipped to the route), shape (K, 2)."""
-        s = np.clip(s, 0.0, self.total[robots])
+        s = np.minimum(np.maximum(s, 0.0), self.total[robots])
         idx = self.segment_of(robots, s)
-        f = np.clip((self.base[robots] + s - self.cum[idx]) * self.inv[idx], 0.0, 1.0)
+        f = (self.base[robots] + s - self.cum[idx]) * self.inv[idx]
+        f = np.minimum(np.maximum(f, 0.0), 1.0)
         out: NDArray[np.float64] = self.pts[idx] + f[:, None] * self.dp[idx]
         return out
 

@@ -255,6 +255,7 @@ class World:
         self.wall_pairs: dict[tuple[int, int], int] = {}
         self.robot_pairs: dict[tuple[int, int], int] = {}
         self._pairs_cache: tuple[NDArray[np.int64], NDArray[np.int64]] | None = None
+        self._walls_cache: NDArray[np.int64] | None = None  # wall_pairs as an array
         # Contacts carried over a wake (see the module docstring): robot pairs -> whether
         # the other robot was awake before (a separation then ends a tracked pair), and
         # (robot, wall) pairs; ``_kept`` collects the carried robot pairs still touching.
@@ -320,12 +321,14 @@ class World:
         if key in self._carried_walls:
             return
         self.wall_pairs[key] = self.wall_pairs.get(key, 0) + 1
+        self._walls_cache = None
 
     def _leave_wall(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         if self._swapping:
             return
         a, b = arbiter.shapes
         key = (self._robot_of.get(a, -1), self._wall_index.get(b, -1))
+        self._walls_cache = None
         left = self.wall_pairs.get(key, 0) - 1
         if left > 0:
             self.wall_pairs[key] = left
@@ -414,7 +417,9 @@ class World:
             return True  # the records read are stale: rest no one before the next read
         records, n_dyn = self._records, self.n_dynamic
         n = kernels.idle_records(records, self.record_robot, n_dyn, slot, self._idle)
-        due = [i for i in self._idle[:n].tolist() if self.steps >= self._next_check[i]]
+        idle = self._idle[:n]
+        # Robots kept from rest by a neighbour wait _RETRY steps: no per-step Python on them.
+        due = idle[self._next_check[idle] <= self.steps].tolist()
         if not due:
             return False
         # Resting robots reorders the records: test against the records as read.
@@ -607,12 +612,15 @@ class World:
         """How deep each touching (robot, wall) pair overlaps, shape (K,) (``r - distance``)."""
         if not self.wall_pairs:
             return np.zeros(0)
-        pairs = np.array(list(self.wall_pairs), dtype=np.int64)
+        if self._walls_cache is None:
+            self._walls_cache = np.array(list(self.wall_pairs), dtype=np.int64)
+        pairs = self._walls_cache
         c = pos[pairs[:, 0]]
         a = self.seg_a[pairs[:, 1]]
         d = self.seg_b[pairs[:, 1]] - a
         len2 = np.einsum("ij,ij->i", d, d)
-        t = np.clip(np.einsum("ij,ij->i", c - a, d) / np.where(len2 > 0, len2, 1.0), 0.0, 1.0)
+        t = np.einsum("ij,ij->i", c - a, d) / np.where(len2 > 0, len2, 1.0)
+        t = np.minimum(np.maximum(t, 0.0), 1.0)
         foot = a + t[:, None] * d
         dist = np.hypot(*(c - foot).T)
         out: NDArray[np.float64] = self.radius - dist
