@@ -35,6 +35,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from common import convex_hole_field  # benchmarks/ is on sys.path as a script
@@ -241,7 +242,7 @@ _LOOP = re.compile(
 )
 
 
-def cli_run(scenario: Path) -> dict[str, float]:
+def cli_run(scenario: Path) -> dict[str, Any]:
     """``swarmsim run --planner cfa --no-render`` in a subprocess: wall time, peak RSS, the
     loop's split, the report's wake numbers."""
     report = scenario.with_suffix(".report.json")
@@ -265,7 +266,11 @@ def cli_run(scenario: Path) -> dict[str, float]:
         "sim_time": float(loop.group(2)),
         "loop": float(loop.group(3)),
         "space_step": float(loop.group(4)),
-        "last_wake": float(rep["executed_makespan"]),
+        # The executed makespan is None when a robot was never woken: the latest wake then.
+        "last_wake": max(
+            (r["executed"] for r in rep["robots"] if r["executed"] is not None), default=0.0
+        ),
+        "end_reason": rep["simulation"]["end_reason"],
         "never_woken": len(rep["never_woken"]),
     }
 
@@ -278,9 +283,9 @@ def real_runs(sizes: list[int], library: bool) -> None:
     print()
     print(
         "| scenario | robots | steps | wall (s) | peak RSS (MB) | loop (s) | space.step (s) | "
-        "outside / inside space.step | last wake | never woken | load |"
+        "outside / inside space.step | last wake | never woken | end | load |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|")
     if library:
         for path in sorted((ROOT / "scenarios").glob("*.toml")):
             sc = swarmsim.load_scenario(path)
@@ -298,7 +303,8 @@ def real_runs(sizes: list[int], library: bool) -> None:
                 f"| {path.stem} | {rec.schedule.n_robots} | {sim.steps} | {wall:.2f} | - | "
                 f"{sim.elapsed:.2f} | {sim.physics_seconds:.2f} | "
                 f"{out / max(sim.physics_seconds, 1e-9):.0%} | "
-                f"{rep['executed_makespan']:.2f} | {len(rep['never_woken'])} | {load:.1f} |"
+                f"{rep['executed_makespan'] or math.nan:.2f} | {len(rep['never_woken'])} | "
+                f"{rep['simulation']['end_reason']} | {load:.1f} |"
             )
             sys.stdout.flush()
     with tempfile.TemporaryDirectory() as tmp:
@@ -311,7 +317,7 @@ def real_runs(sizes: list[int], library: bool) -> None:
             print(
                 f"| generated | {n:,} | {r['steps']:,} | {r['wall']:.1f} | {r['rss_mb']:,.0f} | "
                 f"{r['loop']:.1f} | {r['space_step']:.1f} | {out / r['space_step']:.0%} | "
-                f"{r['last_wake']:.1f} | {r['never_woken']} | {load:.1f} |"
+                f"{r['last_wake']:.1f} | {r['never_woken']} | {r['end_reason']} | {load:.1f} |"
             )
             sys.stdout.flush()
 
