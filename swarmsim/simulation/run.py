@@ -440,7 +440,9 @@ class Simulation:
         world.read(self._pos, self._vel, self._ahead)
         # The positions a step before (frames are interpolated between the two).
         self._prev = self._pos.copy() if self.frame_store is not None else self._pos
-        self._frames_t: list[float] = [0.0]
+        # Frames made so far, at times k / fps (k = 0, 1, ...): a count, not a list that
+        # would grow by a Python float per frame.
+        self._n_frames = 1
         fps = self.settings.frame_rate
         self._next_frame = 1.0 / fps
         if self.frame_store is not None:
@@ -505,15 +507,15 @@ class Simulation:
     def _record_frames(self, t: float) -> None:
         """The frames strictly after the previous step's time, up to ``t``, interpolated."""
         dt, fps = self.dt, self.settings.frame_rate
-        prev, pos, frames_t = self._prev, self._pos, self._frames_t
+        prev, pos = self._prev, self._pos
         store = self.frame_store
         assert store is not None
-        k = len(frames_t)
+        k = self._n_frames
         while k / fps <= t + 1e-9 * dt:
             w = (k / fps - (t - dt)) / dt
             store.add(prev + (pos - prev) * min(max(w, 0.0), 1.0))
-            frames_t.append(k / fps)
             k += 1
+        self._n_frames = k
         self._next_frame = k / fps
 
     def _end_reason(self, t: float, active: int) -> str | None:
@@ -585,11 +587,13 @@ class Simulation:
         t = n * dt
         ended = self.reason is not None
         store = self.frame_store
-        frames_t = list(self._frames_t) if store is not None else []
+        # k / fps exactly as _record_frames computed it (the same IEEE division).
+        k = self._n_frames if store is not None else 0
+        frames_t = np.arange(k, dtype=np.float64) / self.settings.frame_rate
         last = None
         if store is not None and frames_t[-1] < t - 1e-9 * dt:
             last = self._pos
-            frames_t.append(t)
+            frames_t = np.append(frames_t, t)
         if isinstance(store, FrameBuffer):
             positions = store.frames(last, final=ended)
         elif isinstance(store, FrameFile):
