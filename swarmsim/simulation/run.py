@@ -6,22 +6,33 @@ position update uses), so at physics time ``t`` it is given the predicted positi
 ``t + dt`` (exact when no contact is being resolved) and commands the motion over
 ``[t + dt, t + 2 dt]``; trigger events it finds inside that interval get their exact time.
 
-Order of one iteration at physics time ``t_n``:
+Order of one iteration at physics time ``t_n`` (one method each, in :meth:`Simulation.run_until`):
 
-1. read positions and velocities (one batch call); record frames, measure wall contacts;
-2. stop when everyone is awake, at the time limit, or when nothing can change any more
-   (no robot moving, or every moving robot stuck);
-3. controller: progress from the predicted positions, barrier arrivals and (sight) robots
-   off their path, then this step's trigger events and the velocity commands;
-4. forces (one batch call) and ``space.step(dt)``;
-5. contacts reported by the collision handler (contact trigger) wake at ``t_n + dt``;
-6. woken robots become dynamic discs and start their routes.
+1. :meth:`~Simulation._observe`: read the awake robots' positions and velocities (one batch
+   call); record the frames due, measure wall contacts;
+2. :meth:`~Simulation._end_reason`: stop when everyone is awake, at the time limit, or when
+   nothing can change any more (no robot moving, or every moving robot stuck);
+3. :meth:`~Simulation._command`: the controller -- progress from the predicted positions,
+   barrier arrivals and (sight) robots off their path, then this step's trigger events and
+   the velocity commands -- and the forces that make them (one batch call);
+4. :meth:`~Simulation._physics`: ``space.step(dt)``; contacts reported by the collision
+   handler (contact trigger) wake at ``t_n + dt``; woken robots become dynamic discs and
+   start their routes.
+
+Cost per step.  Sleepers are static shapes, so pymunk's step and both batch calls visit the
+awake robots only; the controller's passes run over the robots still on their routes
+(compiled, :mod:`swarmsim.simulation.kernels`); what is per robot in Python happens once per
+wake or leg, not per step.  Frames -- the one thing a run's memory grows with -- go to a
+frame store as they are made (:class:`~swarmsim.simulation.recording.FrameBuffer` in memory,
+:class:`~swarmsim.simulation.recording.FrameFile` streamed to the recording file), or
+nowhere when the run is asked for none.
 """
 
 from __future__ import annotations
 
 import logging
 import math
+import os
 import time as _time
 from collections import deque
 from collections.abc import Mapping
@@ -42,7 +53,7 @@ from swarmsim.simulation.radius import (
     largest_radius,
     simulation_radius,
 )
-from swarmsim.simulation.recording import Recording
+from swarmsim.simulation.recording import FrameBuffer, FrameFile, Recording
 from swarmsim.simulation.settings import RunSettings, SimulationSettings
 from swarmsim.simulation.stats import RunStats, StuckRobot
 from swarmsim.simulation.triggers import CONTACT, Trigger, event_points
@@ -128,10 +139,17 @@ def _with_sight(
     return instance, sched, True
 
 
-def simulate(instance: Instance, schedule: Schedule, **settings: Any) -> Recording:
+def simulate(
+    instance: Instance,
+    schedule: Schedule,
+    *,
+    recording: str | os.PathLike[str] | None = None,
+    frames: bool = True,
+    **settings: Any,
+) -> Recording:
     """Execute a schedule in a pymunk world and record what happens.
 
-    The keyword arguments are the settings of :func:`prepare`, which documents them.
+    The keyword arguments are those of :func:`prepare`, which documents them.
 
     Returns
     -------
@@ -143,14 +161,20 @@ def simulate(instance: Instance, schedule: Schedule, **settings: Any) -> Recordi
         A bad or unknown setting, or discs that do not fit at the simulation radius.
     ScheduleError
         The schedule does not belong to the instance.
+    RecordingError
+        ``recording`` cannot be written.
     """
-    return prepare(instance, schedule, **settings).execute()
+    sim = prepare(instance, schedule, recording=recording, frames=frames, **settings)
+    return sim.execute()
 
 
 def prepare(
     instance: Instance,
     schedule: Schedule,
     settings: Mapping[str, Any] | SimulationSettings | None = None,
+    *,
+    recording: str | os.PathLike[str] | None = None,
+    frames: bool = True,
     **overrides: Any,
 ) -> Simulation:
     """Check the settings, build the world and the controller; :func:`simulate` runs it.
@@ -164,6 +188,13 @@ def prepare(
         The settings, or a ``[simulation]`` table; keyword arguments override it.
         :class:`~swarmsim.simulation.settings.SimulationSettings` documents every
         setting (an unknown name is an error that suggests the nearest one).
+    recording : path-like, optional
+        Write the Recording (``.npz``) here, its frames streamed to disk as the run makes
+        them (memory does not grow with the run's length); the file appears, atomically,
+        when the Recording is taken, whose positions are then memory-mapped from it.
+    frames : bool
+        Keep frames (default).  False: no frames at all (``times`` and ``positions`` of
+        length 0) -- what the report needs is kept; ignored with ``recording``.
 
     Returns
     -------
@@ -176,6 +207,8 @@ def prepare(
         A bad or unknown setting, or discs that do not fit at the simulation radius.
     ScheduleError
         The schedule does not belong to the instance.
+    RecordingError
+        The folder of ``recording`` does not exist or is not writable.
     """
     asked = SimulationSettings.from_layers(settings, overrides)
     instance, schedule, sight_replanned = _with_sight(instance, schedule, asked)
@@ -214,7 +247,8 @@ def prepare(
             "sight_range": inst.sight_range,
         }
     )
-    return Simulation(inst, sched, run)
+    store = FrameFile(recording, sched.n_robots) if recording is not None else frames
+    return Simulation(inst, sched, run, frames=store)
 
 
 def _resolved(value: _T | None, name: str) -> _T:
@@ -239,9 +273,24 @@ class Simulation:
         The schedule executed, verified against ``inst``.
     settings : RunSettings
         Every value resolved (:func:`prepare` does it).
+    frames : FrameBuffer, FrameFile or bool
+        Where the frames go: a frame store, True for a :class:`FrameBuffer` sized for the
+        plan (the default), False for no frames.
+    rest : bool
+        Robots whose route is finished leave pymunk's dynamic bodies while nothing can move
+        them (:meth:`World.settle <swarmsim.simulation.world.World.settle>`; the default).
+        False keeps them dynamic: the reference run the tests compare against.
     """
 
-    def __init__(self, inst: Instance, sched: Schedule, settings: RunSettings) -> None:
+    def __init__(
+        self,
+        inst: Instance,
+        sched: Schedule,
+        settings: RunSettings,
+        *,
+        frames: FrameBuffer | FrameFile | bool = True,
+        rest: bool = True,
+    ) -> None:
         self.inst = inst
         self.sched = sched
         self.settings = settings
@@ -264,6 +313,7 @@ class Simulation:
             ghost=settings.ghost,
             dt=self.dt,
             iterations=settings.iterations,
+            rest=rest,
         )
         tol = 1e-9 * inst.domain.diagonal
         self.routes = Routes(sched, tol=max(tol, 1e-6 * self.r))
@@ -300,6 +350,21 @@ class Simulation:
         self._noise = settings.noise * self.v
         self._contact = self.trigger.code == CONTACT
         self._started = False
+        self._final: Recording | None = None
+        if frames is True:
+            frames = FrameBuffer(m, self._expected_frames())
+        #: Where the frames go (None: the run keeps none).
+        self.frame_store: FrameBuffer | FrameFile | None = frames or None
+
+    def _expected_frames(self) -> int:
+        """Frames a run of the plan makes (to size the buffer): to the planned end, +10%."""
+        end = self.sched.makespan_all
+        if self.settings.finish_routes:
+            r = self.routes
+            done = np.asarray(self.sched.wake_time) + r.total / self.v
+            end = max(end, float(done[r.first >= 0].max(initial=0.0)))
+        fps = self.settings.frame_rate
+        return min(math.ceil(1.1 * end * fps), math.ceil(self.time_limit * fps)) + 2
 
     def _warn_overlaps(self, robots: NDArray[np.float64]) -> None:
         pairs = cKDTree(robots).query_pairs(2 * self.r * (1 - 1e-9), output_type="ndarray")
@@ -400,10 +465,20 @@ class Simulation:
             world.wake(j)
         ctrl.activate(first, [v * dt] * len(first), 0.0)
         self.fresh = {}
-        pos, vel = world.state()
-        self._pos, self._vel, self._prev = pos, vel, pos
-        self._frames_t: list[float] = [0.0]
-        self._frames: list[NDArray[np.float64]] = [pos.copy()]
+        # Per-robot rows of the latest positions, velocities and predicted positions;
+        # sleepers keep their home and zero velocity, so only awake rows are ever written.
+        home = world.home
+        self._pos, self._vel, self._ahead = home.copy(), np.zeros_like(home), home.copy()
+        world.read(self._pos, self._vel, self._ahead)
+        # The positions a step before (frames are interpolated between the two).
+        self._prev = self._pos.copy() if self.frame_store is not None else self._pos
+        # Frames made so far, at times k / fps (k = 0, 1, ...): a count, not a list that
+        # would grow by a Python float per frame.
+        self._n_frames = 1
+        fps = self.settings.frame_rate
+        self._next_frame = 1.0 / fps
+        if self.frame_store is not None:
+            self.frame_store.add(self._pos)
         self.steps = 0
         self.elapsed = 0.0
         self.physics_seconds = 0.0  # of which inside pymunk's space.step
@@ -432,39 +507,48 @@ class Simulation:
             t = self.steps * self.dt
             if self.steps and not self._fresh_state:
                 self._observe(t)
-            active = len(self.ctrl.ids)
+            active = self.ctrl.n_active
             self.reason = self._end_reason(t, active)
             if self.reason is not None or t >= t_stop:
                 break
             tau = t + self.dt
-            ahead = self._pos + self._vel * self.dt
-            self._command(ahead, tau, active)
+            self._command(self._ahead, tau, active)
             self._physics(tau)
         self.elapsed += self.clock() - wall0
         return self.reason is not None
 
     def _observe(self, t: float) -> None:
         """1. Read positions and velocities; record the frames due; measure wall contacts."""
-        world, dt = self.world, self.dt
-        fps = self.settings.frame_rate
-        pos, vel = world.state()
-        prev, frames_t = self._prev, self._frames_t
-        # Frames strictly after the previous step's time, up to this one.
-        k = len(frames_t)
-        while k / fps <= t + 1e-9 * dt:
-            w = (k / fps - (t - dt)) / dt
-            self._frames.append(prev + (pos - prev) * min(max(w, 0.0), 1.0))
-            frames_t.append(k / fps)
-            k += 1
+        world = self.world
+        if self.frame_store is not None:
+            np.copyto(self._prev, self._pos)
+        world.read(self._pos, self._vel, self._ahead)
+        if world.settle(self.ctrl.slot):
+            world.read(self._pos, self._vel, self._ahead)
+        if self.frame_store is not None and self._next_frame <= t + 1e-9 * self.dt:
+            self._record_frames(t)
         if world.wall_pairs:
-            depth = world.wall_depths(pos)
+            depth = world.wall_depths(self._pos)
             if len(depth):
                 d = float(depth.max())
                 self._deepest = max(self._deepest, d)
                 if d > _PENETRATION * self.r:
                     self._penetrations += 1
-        self._pos, self._vel, self._prev = pos, vel, pos
         self._fresh_state = True
+
+    def _record_frames(self, t: float) -> None:
+        """The frames strictly after the previous step's time, up to ``t``, interpolated."""
+        dt, fps = self.dt, self.settings.frame_rate
+        prev, pos = self._prev, self._pos
+        store = self.frame_store
+        assert store is not None
+        k = self._n_frames
+        while k / fps <= t + 1e-9 * dt:
+            w = (k / fps - (t - dt)) / dt
+            store.add(prev + (pos - prev) * min(max(w, 0.0), 1.0))
+            k += 1
+        self._n_frames = k
+        self._next_frame = k / fps
 
     def _end_reason(self, t: float, active: int) -> str | None:
         """2. Why the run ends at time ``t``, or None while it goes on."""
@@ -496,9 +580,9 @@ class Simulation:
         if self._noise > 0 and len(ids):
             cmd = cmd + self.rng.normal(0.0, self._noise, cmd.shape)
         cmd = self.guard.command(ids, ctrl.astray(), ahead, cmd, ctrl.carrots)
-        # Unit masses: the force that makes the velocity the command (zero for awake
-        # robots without one); kinematic (sleeping) bodies ignore forces.
-        world.drive(self._vel, ctrl.flat_ids, cmd)
+        # Unit masses: the force that makes the velocity the command (zero velocity for
+        # awake robots without one); sleepers are static shapes, not bodies.
+        world.drive(ctrl.slot, cmd, ctrl.dense)
 
     def _physics(self, tau: float) -> None:
         """4.-6. One ``space.step``; touches wake (contact trigger); woken robots start."""
@@ -523,16 +607,32 @@ class Simulation:
             self.fresh = {}
 
     def recording(self) -> Recording:
-        """The Recording of the run so far (normally called once the run has ended)."""
+        """The Recording of the run so far (normally called once the run has ended).
+
+        With a :class:`FrameFile` this writes the recording file (again, if called before
+        the end); once the run has ended the Recording is made once and kept.
+        """
+        if self._final is not None:
+            return self._final
         if not self._started:
             self._start()
         ctrl, n, dt = self.ctrl, self.steps, self.dt
         t = n * dt
-        frames_t = list(self._frames_t)
-        frames = list(self._frames)
-        if frames_t[-1] < t - 1e-9 * dt:
-            frames.append(self._pos.copy())
-            frames_t.append(t)
+        ended = self.reason is not None
+        store = self.frame_store
+        # k / fps exactly as _record_frames computed it (the same IEEE division).
+        k = self._n_frames if store is not None else 0
+        frames_t = np.arange(k, dtype=np.float64) / self.settings.frame_rate
+        last = None
+        if store is not None and frames_t[-1] < t - 1e-9 * dt:
+            last = self._pos
+            frames_t = np.append(frames_t, t)
+        if isinstance(store, FrameBuffer):
+            positions = store.frames(last, final=ended)
+        elif isinstance(store, FrameFile):
+            positions = store.frames(last)
+        else:
+            positions = np.zeros((0, self.m, 2), dtype=np.float32)
         stuck_mask = np.zeros(self.m, dtype=bool)
         stuck_at: tuple[StuckRobot, ...] = ()
         if ctrl.n_active:
@@ -541,10 +641,11 @@ class Simulation:
             stuck_at = self._stuck_at(np.flatnonzero(stuck_now))
         reason = self.reason or "stopped"
         log.info(
-            "simulated %d steps (%.2f time units) in %.2f s: %.0f steps/s; %s",
+            "simulated %d steps (%.2f time units) in %.2f s (space.step %.2f s): %.0f steps/s; %s",
             n,
             t,
             self.elapsed,
+            self.physics_seconds,
             n / self.elapsed if self.elapsed > 0 else math.inf,
             reason,
         )
@@ -562,9 +663,9 @@ class Simulation:
             versions={"swarmsim": __version__, "pymunk": pymunk.version},
             stuck_at=stuck_at,
         )
-        return Recording(
-            times=np.array(frames_t),
-            positions=np.stack(frames),
+        rec = Recording(
+            times=np.array(frames_t, dtype=np.float64),
+            positions=positions,
             wake_time=self.wake_time,
             woken_by=self.woken_by,
             trigger=self.how,
@@ -574,6 +675,13 @@ class Simulation:
             settings=self.settings,
             stats=stats,
         )
+        if isinstance(store, FrameFile):
+            rec = store.save(rec)
+            if ended:
+                store.close()
+        if ended:
+            self._final = rec
+        return rec
 
     def _stuck_at(self, slots: NDArray[np.int64]) -> tuple[StuckRobot, ...]:
         """Where the robots in these active ``slots`` are, and what they touch."""
