@@ -3,12 +3,15 @@
 The stable surface is listed in ``__all__``; everything else may move.
 """
 
+from typing import TYPE_CHECKING, Any
+
 from swarmsim.errors import (
     InvalidDomainError,
     InvalidInstanceError,
     PlannerError,
     ScenarioError,
     ScheduleError,
+    StudyError,
     SwarmsimError,
     UnreachableError,
 )
@@ -19,6 +22,9 @@ from swarmsim.planners import plan, planner_names
 from swarmsim.scenario import Scenario, load_scenario, save_scenario
 from swarmsim.schedule import Leg, Route, Schedule, verify
 from swarmsim.simulation import Recording, simulate
+
+if TYPE_CHECKING:  # pragma: no cover
+    from swarmsim.study import sweep
 
 __version__ = "0.1.0"
 
@@ -35,6 +41,7 @@ __all__ = [
     "ScenarioError",
     "Schedule",
     "ScheduleError",
+    "StudyError",
     "SwarmsimError",
     "UnreachableError",
     "__version__",
@@ -44,5 +51,15 @@ __all__ = [
     "planner_names",
     "save_scenario",
     "simulate",
+    "sweep",
     "verify",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    # sweep needs Dask and pandas: import them on first use, not with swarmsim.
+    if name == "sweep":
+        from swarmsim.study import sweep
+
+        return sweep
+    raise AttributeError(f"module 'swarmsim' has no attribute {name!r}")

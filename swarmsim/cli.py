@@ -495,6 +495,16 @@ def _import_2017(args: argparse.Namespace) -> int:
     return 0
 
 
+def _register_sweep() -> None:
+    # The sweep subcommand lives with the study package (which alone imports Dask, lazily).
+    from swarmsim.study import cli as study_cli
+
+    command("sweep", study_cli.HELP, study_cli.add_arguments)(study_cli.handle)
+
+
+_register_sweep()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="swarmsim",

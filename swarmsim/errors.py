@@ -14,6 +14,7 @@ __all__ = [
     "PlannerError",
     "ScenarioError",
     "ScheduleError",
+    "StudyError",
     "SwarmsimError",
     "UnreachableError",
 ]
@@ -72,3 +73,25 @@ class ScheduleError(SwarmsimError, ValueError):
 
 class PlannerError(SwarmsimError, ValueError):
     """A planner was asked for something it cannot do (unknown method or option, limits)."""
+
+
+class StudyError(SwarmsimError, ValueError):
+    """A study file is malformed, or a sweep cannot run as asked (bad output folder...).
+
+    The message has the form ``"<file>: <field>: <what is wrong>"``, like
+    :class:`ScenarioError`.
+
+    Attributes
+    ----------
+    path : str or None
+        The study file or output folder, when known.
+    field : str or None
+        The dotted field name (``"study.planners.cfa.spanner"``), when known.
+    """
+
+    def __init__(self, what: str, *, path: str | None = None, field: str | None = None) -> None:
+        parts = [p for p in (path, field) if p]
+        super().__init__(": ".join([*parts, what]))
+        self.path = path
+        self.field = field
+        self.what = what

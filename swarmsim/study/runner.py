@@ -1,0 +1,401 @@
+"""Running a study's missing runs on Dask (``distributed``) and collecting rows as they finish.
+
+Where the runs go:
+
+- ``client``: a ``distributed.Client`` the caller made (a notebook's cluster);
+- ``scheduler`` (or ``SWARMSIM_SCHEDULER``): the address of a running ``dask scheduler``
+  whose workers were started with ``dask worker ADDRESS``;
+- otherwise an embedded ``LocalCluster`` of ``workers`` single-threaded worker processes
+  (default: one per core), started and stopped here.
+
+How the work is cut: runs are grouped by domain (grid order keeps a domain's runs
+together) and each group is cut into batches of at most 8 runs, small enough that every
+worker gets about four batches (load balance, a fluid progress bar, little work lost
+with a dying worker) and large enough that a domain's expensive state (free space,
+visibility graph of its reflex vertices), kept per worker in a
+:class:`~swarmsim.study.execute.RunCache` held by a worker plugin, serves several runs
+wherever a batch lands.  A batch is one Dask task; the scheduler queues them in
+submission order.  Only run specs and rows cross the network, never matrices.
+
+Failures: a run that raises is an ``error`` row (inside the task).  A worker that dies
+is Dask's business: the scheduler re-runs its tasks elsewhere (up to
+``distributed.scheduler.allowed-failures`` times, then ``KilledWorker``, which becomes
+``error`` rows); ``retries`` re-runs a task that raised.  Rows are written by this
+process when a batch's result arrives and de-duplicated by key, so a batch run twice
+still gives each key once.
+
+Time limits: with ``time_limit`` each run executes in a thread of the worker that the
+task thread waits for at most that long.  A run still going then becomes a ``timeout``
+row; since a Python thread cannot be stopped, the task returns the rest of its batch
+unrun (it is resubmitted) and this process restarts that worker through its nanny,
+which ends the runaway thread with the process.  A hung run therefore costs at most its
+time limit plus a worker restart.  (A worker without a nanny cannot be restarted: the
+run then keeps one of its threads busy until it ends, and a warning says so.)
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import os
+import sys
+import threading
+from collections import OrderedDict
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import pandas as pd
+from distributed import Client, LocalCluster, as_completed, get_worker
+from distributed.diagnostics.plugin import WorkerPlugin
+
+from swarmsim.errors import StudyError
+from swarmsim.study.execute import Progress, RunCache, empty_row, execute
+from swarmsim.study.results import ResultStore
+from swarmsim.study.spec import RunSpec, Study
+
+__all__ = [
+    "PLUGIN_NAME",
+    "RunCachePlugin",
+    "SweepInterrupted",
+    "make_batches",
+    "run_batch",
+    "run_study",
+]
+
+log = logging.getLogger(__name__)
+
+PLUGIN_NAME = "swarmsim-run-cache"
+SCHEDULER_ENV = "SWARMSIM_SCHEDULER"
+MAX_BATCH = 8
+# Batches per worker thread the cut aims at.
+_BATCHES_PER_THREAD = 4
+# Retries of a task that raised (a run that fails does not raise: it is a row).
+RETRIES = 2
+# How long to wait for the first worker of an external cluster.
+WORKER_WAIT = 60.0
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped a sweep; what finished is saved.
+
+    Attributes
+    ----------
+    saved, total : int
+        Runs of the study with a row on disk, and runs in the study.
+    out : str
+        The output folder.
+    """
+
+    def __init__(self, saved: int, total: int, out: str) -> None:
+        super().__init__(f"interrupted: {saved} of {total} runs saved in {out}")
+        self.saved, self.total, self.out = saved, total, out
+
+
+class RunCachePlugin(WorkerPlugin):
+    """Gives every worker one :class:`~swarmsim.study.execute.RunCache` for its lifetime.
+
+    Registered once per sweep with ``idempotent = True``: a worker that already has one
+    (a long-lived cluster running a second sweep) keeps its cache; a worker that joins
+    or is restarted later gets a new one.
+    """
+
+    idempotent = True
+    name = PLUGIN_NAME
+
+    def __init__(self) -> None:
+        self.cache: RunCache | None = None
+
+    def setup(self, worker: Any) -> None:
+        self.cache = RunCache()
+
+    def teardown(self, worker: Any) -> None:
+        self.cache = None
+
+
+# -- on the worker -------------------------------------------------------------------------
+
+
+def _worker_cache(use_cache: bool) -> tuple[RunCache, str | None]:
+    try:
+        worker = get_worker()
+    except ValueError:  # not inside a worker (called directly)
+        return RunCache(enabled=use_cache), None
+    plugin = worker.plugins.get(PLUGIN_NAME)
+    cache = getattr(plugin, "cache", None)
+    if not use_cache or cache is None:
+        cache = RunCache(enabled=False)
+    return cache, worker.address
+
+
+def _run_with_limit(
+    spec: RunSpec, text: str | None, cache: RunCache
+) -> tuple[dict[str, Any], bool]:
+    """The run's row, and whether the run is still going (past its time limit)."""
+    if spec.time_limit is None:
+        return execute(spec, text, cache), False
+    progress = Progress()
+    box: list[dict[str, Any]] = []
+    thread = threading.Thread(
+        target=lambda: box.append(execute(spec, text, cache, progress)),
+        name=f"swarmsim-run-{spec.key}",
+        daemon=True,
+    )
+    thread.start()
+    thread.join(spec.time_limit)
+    if box:
+        return box[0], False
+    row = dict(progress.row) or empty_row(spec)
+    row.update(
+        status="timeout",
+        verified=False,
+        run_seconds=spec.time_limit,
+        message=f"stopped at the time limit of {spec.time_limit:g} s while in stage "
+        f"{progress.stage!r}",
+    )
+    return row, thread.is_alive()
+
+
+def run_batch(
+    specs: Sequence[RunSpec], texts: dict[str, str], use_cache: bool = True
+) -> dict[str, Any]:
+    """Run a batch of runs on a worker (the task function).
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+    texts : dict
+        Scenario file text by source digest, for the batch's runs.
+    use_cache : bool
+        Reuse the worker's :class:`RunCache` (False: every run builds its own state).
+
+    Returns
+    -------
+    dict
+        ``rows`` (one per run done), ``pending`` (runs not started because a run before
+        them is still going past its time limit), ``worker`` (address) and ``restart``
+        (True when such a runaway run needs its worker restarted).
+    """
+    cache, address = _worker_cache(use_cache)
+    rows: list[dict[str, Any]] = []
+    pending: list[RunSpec] = []
+    restart = False
+    for spec in specs:
+        if restart:
+            pending.append(spec)
+            continue
+        row, running = _run_with_limit(spec, texts.get(spec.source), cache)
+        row["worker"] = address or "local"
+        rows.append(row)
+        restart = running
+    return {"rows": rows, "pending": pending, "worker": address, "restart": restart}
+
+
+# -- on the client -------------------------------------------------------------------------
+
+
+def make_batches(runs: Sequence[RunSpec], threads: int) -> list[list[RunSpec]]:
+    """Cut runs into batches of one domain each, in grid order.
+
+    The batch size is ``len(runs) / (4 threads)`` clamped to ``[1, 8]``; each domain's
+    runs are cut into that many nearly equal batches.
+    """
+    size = max(1, min(MAX_BATCH, len(runs) // max(1, _BATCHES_PER_THREAD * threads)))
+    groups: OrderedDict[str, list[RunSpec]] = OrderedDict()
+    for r in runs:
+        groups.setdefault(r.domain, []).append(r)
+    batches = []
+    for group in groups.values():
+        n = math.ceil(len(group) / size)
+        for k in range(n):
+            batches.append(group[k * len(group) // n : (k + 1) * len(group) // n])
+    return batches
+
+
+@contextlib.contextmanager
+def _connect(client: Client | None, scheduler: str | None, workers: int | None) -> Iterator[Client]:
+    if client is not None:
+        yield client
+        return
+    address = scheduler or os.environ.get(SCHEDULER_ENV) or None
+    if address:
+        try:
+            c = Client(address, timeout=30)
+        except (OSError, TimeoutError) as exc:
+            raise StudyError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+        try:
+            try:
+                c.wait_for_workers(1, timeout=WORKER_WAIT)
+            except TimeoutError:
+                raise StudyError(
+                    f"no worker joined the Dask scheduler at {address} within "
+                    f"{WORKER_WAIT:g} s (start one: dask worker {address})"
+                ) from None
+            yield c
+        finally:
+            c.close()
+        return
+    n = workers or os.cpu_count() or 1
+    if n < 1:
+        raise StudyError(f"--workers must be >= 1, got {n}")
+    cluster = LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+    )
+    try:
+        c = Client(cluster)
+        try:
+            yield c
+        finally:
+            c.close()
+    finally:
+        cluster.close()
+
+
+def _progress_bar(total: int, initial: int, name: str, enabled: bool | None) -> Any:
+    from tqdm.auto import tqdm
+
+    show = sys.stderr.isatty() if enabled is None else enabled
+    return tqdm(
+        total=total, initial=initial, desc=name, unit="run", file=sys.stderr, disable=not show
+    )
+
+
+def _collect(
+    c: Client,
+    todo: Sequence[RunSpec],
+    texts: dict[str, str],
+    store: ResultStore,
+    use_cache: bool,
+    bar: Any,
+) -> None:
+    if use_cache:
+        c.register_plugin(RunCachePlugin(), name=PLUGIN_NAME)
+    threads = sum(c.nthreads().values()) or 1
+    batches = make_batches(todo, threads)
+    log.info("%d runs in %d batches on %d worker threads", len(todo), len(batches), threads)
+    owed = {r.key for r in todo}
+    errors = 0
+
+    def submit(batch: Sequence[RunSpec]) -> Any:
+        need = {r.source: texts[r.source] for r in batch if r.source in texts}
+        return c.submit(run_batch, list(batch), need, use_cache, pure=False, retries=RETRIES)
+
+    pending = {submit(b): b for b in batches}
+    queue = as_completed(list(pending))
+    try:
+        for fut in queue:
+            batch = pending.pop(fut)
+            if fut.status == "finished":
+                res = fut.result()
+                rows, later = res["rows"], res["pending"]
+            else:
+                exc = fut.exception()
+                what = f"{type(exc).__name__}: {exc}" if exc is not None else fut.status
+                rows = []
+                for spec in batch:
+                    row = empty_row(spec)
+                    row["message"] = " ".join(f"task failed: {what}".split())[:500]
+                    rows.append(row)
+                later = []
+                res = {"restart": False}
+            rows = [r for r in rows if r["key"] in owed]
+            if rows:
+                store.write_part(rows)
+                owed.difference_update(r["key"] for r in rows)
+                errors += sum(r["status"] != "ok" for r in rows)
+                bar.update(len(rows))
+                bar.set_postfix_str(f"errors={errors}", refresh=False)
+            if later:
+                nxt = submit(later)
+                pending[nxt] = later
+                queue.add(nxt)
+            if res.get("restart") and res.get("worker"):
+                _restart(c, res["worker"])
+            fut.release()
+    finally:
+        for fut in pending:
+            fut.cancel()
+
+
+def _restart(c: Client, address: str) -> None:
+    log.warning("restarting worker %s to end a run past its time limit", address)
+    try:
+        status = c.restart_workers([address], raise_for_error=False)
+    except Exception as exc:  # the sweep goes on with one busy thread
+        status = {address: f"failed ({exc})"}
+    if status.get(address) != "OK":
+        log.warning(
+            "could not restart worker %s (%s): a run past its time limit keeps running there",
+            address,
+            status.get(address),
+        )
+
+
+def run_study(
+    study: Study,
+    out: str | os.PathLike[str],
+    *,
+    client: Client | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    cache: bool = True,
+    progress: bool | None = None,
+    rerun_failed: bool = False,
+) -> pd.DataFrame:
+    """Run every run of ``study`` that has no row in ``out`` yet; return the study's table.
+
+    Parameters
+    ----------
+    study : Study
+    out : path
+        The output folder (see :mod:`swarmsim.study.results`).
+    client : distributed.Client, optional
+        Run on this client's cluster (not closed here).
+    scheduler : str, optional
+        Address of a running Dask scheduler; default ``$SWARMSIM_SCHEDULER``.
+    workers : int, optional
+        Worker processes of the embedded local cluster (default: one per core).
+    cache : bool
+        Keep per-domain state on the workers between runs.
+    progress : bool, optional
+        Show a progress bar on stderr (default: when stderr is a terminal).
+    rerun_failed : bool
+        Run again the runs whose row says ``error`` or ``timeout``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run of the study, in grid order (see DESIGN.md section 4).
+
+    Raises
+    ------
+    StudyError
+        The output folder is unusable or the scheduler cannot be reached.
+    SweepInterrupted
+        Ctrl-C: the finished rows are saved in ``out`` first.
+    """
+    runs = list(study.runs())
+    simulate = study.simulate is not None
+    with ResultStore(out) as store:
+        have = store.existing()
+        keys = {r.key for r in runs}
+        if rerun_failed and len(have):
+            have = have[have["status"] == "ok"]
+        done = set(have["key"]) & keys if len(have) else set()
+        todo = [r for r in runs if r.key not in done]
+        store.write_meta(study, runs)
+        log.info("%s: %d runs, %d to run", study.name, len(runs), len(todo))
+        interrupted = False
+        bar = _progress_bar(len(runs), len(done), study.name, progress)
+        try:
+            if todo:
+                with _connect(client, scheduler, workers) as c:
+                    _collect(c, todo, study.texts(), store, cache, bar)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            bar.close()
+        table = store.compact(runs, simulate)
+    if interrupted:
+        raise SweepInterrupted(len(table), len(runs), str(out))
+    return table
