@@ -97,7 +97,11 @@ def handle(args: argparse.Namespace) -> int:
     if not args.quiet:
         counts = table["status"].value_counts()
         parts = ", ".join(f"{int(counts.get(s, 0))} {s}" for s in ("ok", "error", "timeout"))
-        print(f"{study.name}: {len(table)} runs ({parts}) in {Path(out) / 'results.parquet'}")
+        info = table.attrs.get("sweep", {})
+        print(
+            f"{study.name}: {len(table)} runs ({parts}; {info.get('to_run', 0)} run now, "
+            f"{info.get('done_before', 0)} done before) in {Path(out) / 'results.parquet'}"
+        )
     return 0
 
 

@@ -269,8 +269,15 @@ def plan_and_execute(
     report : dict or None
         The Report JSON of the execution.
     """
+    from swarmsim.errors import InvalidInstanceError
     from swarmsim.planners import plan
-    from swarmsim.simulation.run import default_radius, resolve_settings, simulate
+    from swarmsim.simulation.run import (
+        SimulationError,
+        default_radius,
+        largest_radius,
+        resolve_settings,
+        simulate,
+    )
 
     table = dict(scenario.planner)
     t_method = table.pop("method", None)
@@ -279,10 +286,20 @@ def plan_and_execute(
     inst = scenario.instance
     settings = None
     if simulation is not None:
+        on_stage("simulate")
         settings = resolve_settings(scenario.simulation, simulation)
         if inst.radius == 0:
-            r_sim = settings["radius"]
-            inst = inst.replace(radius=r_sim if r_sim is not None else default_radius(inst))
+            asked = settings["radius"]
+            r_sim = float(asked) if asked is not None else default_radius(inst)
+            try:
+                inst = inst.replace(radius=r_sim)
+            except InvalidInstanceError as exc:
+                fit = largest_radius(inst.domain, inst.positions)
+                raise SimulationError(
+                    f"the robots are points, simulated as discs of radius {r_sim:g}: {exc}; "
+                    f"the largest radius they allow is {fit:.6g} (set radius in "
+                    "[study.simulate] or in the scenario's [simulation])"
+                ) from None
     on_stage("plan")
     sched = plan(inst, method=planner, metric=metric, **opts)
     if settings is None:

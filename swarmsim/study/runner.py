@@ -365,7 +365,9 @@ def run_study(
     Returns
     -------
     pandas.DataFrame
-        One row per run of the study, in grid order (see DESIGN.md section 4).
+        One row per run of the study, in grid order (see DESIGN.md section 4);
+        ``attrs["sweep"]`` says how many runs the study has (``runs``), how many had a
+        row before (``done_before``) and how many this call set out to run (``to_run``).
 
     Raises
     ------
@@ -396,6 +398,7 @@ def run_study(
         finally:
             bar.close()
         table = store.compact(runs, simulate)
+    table.attrs["sweep"] = {"runs": len(runs), "done_before": len(done), "to_run": len(todo)}
     if interrupted:
         raise SweepInterrupted(len(table), len(runs), str(out))
     return table
