@@ -214,7 +214,7 @@ max_sleepers = 3
     assert row["n_robots"] == 6  # known before the planner refused
 
 
-def test_time_limit_stops_waiting_and_asks_for_a_restart(tmp_path: Path) -> None:
+def test_time_limit_stops_waiting_and_the_batch_goes_on(tmp_path: Path) -> None:
     # best searches for its own 3 s on 40 robots; the study allows 0.3 s per run.
     st = _study(
         """
@@ -232,12 +232,12 @@ max_iterations = 1000000000
         tmp_path,
     )
     specs = list(st.runs())
-    res = run_batch(specs, st.texts())
-    assert res["restart"] is True
-    (row,) = res["rows"]
-    assert row["status"] == "timeout" and row["planner"] == "best"
-    assert row["message"].startswith("stopped at the time limit of 0.3 s while in stage ")
-    assert [s.key for s in res["pending"]] == [specs[1].key]
+    best, greedy = run_batch(specs, st.texts())
+    assert best["status"] == "timeout" and best["planner"] == "best"
+    assert best["message"].startswith("stopped at the time limit of 0.3 s while in stage ")
+    assert best["verified"] is False and best["run_seconds"] == 0.3
+    assert greedy["key"] == specs[1].key and greedy["planner"] == "greedy"
+    assert greedy["status"] in ("ok", "timeout")  # greedy shares the core with best's search
 
 
 def test_batches_keep_a_domain_together_and_cover_every_run(tmp_path: Path) -> None:
@@ -260,4 +260,4 @@ count = 5
         assert [r.key for b in batches for r in b] == [r.key for r in runs]
         assert all(len({r.domain for r in b}) == 1 for b in batches)
         assert all(1 <= len(b) <= 8 for b in batches)
-    assert len(make_batches(runs, 1)) >= 4
+    assert len(make_batches(runs, 1)) >= 8

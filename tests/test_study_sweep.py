@@ -133,6 +133,26 @@ def test_errors_and_rerun_failed(tmp_path: Path, client: Client) -> None:
     assert list(again["status"]) == ["ok", "error"]
 
 
+def test_run_past_its_time_limit_is_a_row_and_the_sweep_goes_on(
+    tmp_path: Path, client: Client
+) -> None:
+    # best would search for 20 s; the study allows 2 s per run.
+    text = (
+        "[study]\ntime_limit = 2.0\nseeds = 2\n[[study.scenarios]]\n"
+        'kind = "random_holes"\nholes = 3\ncount = 40\n'
+        "[study.planners.best]\ntime_limit = 20.0\nmax_iterations = 1000000000\n"
+        "[study.planners.greedy]\n"
+    )
+    table = swarmsim.sweep(_write(tmp_path, text), out=tmp_path / "out", client=client,
+                           progress=False)  # fmt: skip
+    assert list(table["planner"]) == ["best", "greedy", "best", "greedy"]
+    best = table[table["planner"] == "best"]
+    assert (best["status"] == "timeout").all() and not best["verified"].any()
+    assert best["message"].str.startswith("stopped at the time limit of 2 s").all()
+    assert (best["run_seconds"] == 2.0).all()
+    assert table["key"].is_unique and len(table) == 4
+
+
 def test_report_summary_and_figures(tmp_path: Path, client: Client) -> None:
     text = (
         '[study]\nname = "rep"\nseeds = 3\n[[study.scenarios]]\n'

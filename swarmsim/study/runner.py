@@ -8,14 +8,16 @@ Where the runs go:
 - otherwise an embedded ``LocalCluster`` of ``workers`` single-threaded worker processes
   (default: one per core), started and stopped here.
 
-How the work is cut: runs are grouped by domain (grid order keeps a domain's runs
-together) and each group is cut into batches of at most 8 runs, small enough that every
-worker gets about four batches (load balance, a fluid progress bar, little work lost
-with a dying worker) and large enough that a domain's expensive state (free space,
-visibility graph of its reflex vertices), kept per worker in a
-:class:`~swarmsim.study.execute.RunCache` held by a worker plugin, serves several runs
-wherever a batch lands.  A batch is one Dask task; the scheduler queues them in
-submission order.  Only run specs and rows cross the network, never matrices.
+How the work is cut: each worker keeps a domain's expensive state (free space, visibility
+graph of its reflex vertices) in a :class:`~swarmsim.study.execute.RunCache` that a
+worker plugin gives it, so a worker builds a domain once however many of its runs it
+gets.  Runs are grouped by domain (grid order keeps a domain's runs together) and each
+group is cut into batches of at most 8 runs, one Dask task each: a batch never splits
+over workers, which bounds how many workers build one domain on a large cluster, and
+there are about eight batches per worker thread, for load balance, a fluid progress bar
+and little work lost with a dying worker.  The scheduler queues the tasks in submission
+order, so workers move through the domains together.  Only run specs, scenario file
+texts and rows cross the network, never matrices.
 
 Failures: a run that raises is an ``error`` row (inside the task).  A worker that dies
 is Dask's business: the scheduler re-runs its tasks elsewhere (up to
@@ -25,12 +27,12 @@ process when a batch's result arrives and de-duplicated by key, so a batch run t
 still gives each key once.
 
 Time limits: with ``time_limit`` each run executes in a thread of the worker that the
-task thread waits for at most that long.  A run still going then becomes a ``timeout``
-row; since a Python thread cannot be stopped, the task returns the rest of its batch
-unrun (it is resubmitted) and this process restarts that worker through its nanny,
-which ends the runaway thread with the process.  A hung run therefore costs at most its
-time limit plus a worker restart.  (A worker without a nanny cannot be restarted: the
-run then keeps one of its threads busy until it ends, and a warning says so.)
+task waits for at most that long; a run still going then becomes a ``timeout`` row and
+the batch goes on.  A Python thread cannot be stopped, so the runaway computation goes on
+in the background until it ends by itself (``best`` at its own ``time_limit``), sharing
+the worker's core, but nothing waits for it: a hung run costs its time limit, never the
+sweep.  (Restarting the worker would end it, but a restart loses the results the worker
+holds and, on a loaded machine, can outlast the cluster's patience for lost workers.)
 """
 
 from __future__ import annotations
@@ -69,7 +71,7 @@ PLUGIN_NAME = "swarmsim-run-cache"
 SCHEDULER_ENV = "SWARMSIM_SCHEDULER"
 MAX_BATCH = 8
 # Batches per worker thread the cut aims at.
-_BATCHES_PER_THREAD = 4
+_BATCHES_PER_THREAD = 8
 # Retries of a task that raised (a run that fails does not raise: it is a row).
 RETRIES = 2
 # How long to wait for the first worker of an external cluster.
@@ -128,12 +130,10 @@ def _worker_cache(use_cache: bool) -> tuple[RunCache, str | None]:
     return cache, worker.address
 
 
-def _run_with_limit(
-    spec: RunSpec, text: str | None, cache: RunCache
-) -> tuple[dict[str, Any], bool]:
-    """The run's row, and whether the run is still going (past its time limit)."""
+def _run_with_limit(spec: RunSpec, text: str | None, cache: RunCache) -> dict[str, Any]:
+    """The run's row; a ``timeout`` row if it is still going at its time limit."""
     if spec.time_limit is None:
-        return execute(spec, text, cache), False
+        return execute(spec, text, cache)
     progress = Progress()
     box: list[dict[str, Any]] = []
     thread = threading.Thread(
@@ -144,7 +144,12 @@ def _run_with_limit(
     thread.start()
     thread.join(spec.time_limit)
     if box:
-        return box[0], False
+        return box[0]
+    log.warning(
+        "run %s passed its time limit of %g s; it goes on in the background until it ends",
+        spec.key,
+        spec.time_limit,
+    )
     row = dict(progress.row) or empty_row(spec)
     row.update(
         status="timeout",
@@ -153,13 +158,13 @@ def _run_with_limit(
         message=f"stopped at the time limit of {spec.time_limit:g} s while in stage "
         f"{progress.stage!r}",
     )
-    return row, thread.is_alive()
+    return row
 
 
 def run_batch(
     specs: Sequence[RunSpec], texts: dict[str, str], use_cache: bool = True
-) -> dict[str, Any]:
-    """Run a batch of runs on a worker (the task function).
+) -> list[dict[str, Any]]:
+    """Run a batch of runs on a worker (the task function); one row per run.
 
     Parameters
     ----------
@@ -171,24 +176,16 @@ def run_batch(
 
     Returns
     -------
-    dict
-        ``rows`` (one per run done), ``pending`` (runs not started because a run before
-        them is still going past its time limit), ``worker`` (address) and ``restart``
-        (True when such a runaway run needs its worker restarted).
+    list of dict
+        The rows, in the order of ``specs``, each with ``worker`` (the address).
     """
     cache, address = _worker_cache(use_cache)
-    rows: list[dict[str, Any]] = []
-    pending: list[RunSpec] = []
-    restart = False
+    rows = []
     for spec in specs:
-        if restart:
-            pending.append(spec)
-            continue
-        row, running = _run_with_limit(spec, texts.get(spec.source), cache)
+        row = _run_with_limit(spec, texts.get(spec.source), cache)
         row["worker"] = address or "local"
         rows.append(row)
-        restart = running
-    return {"rows": rows, "pending": pending, "worker": address, "restart": restart}
+    return rows
 
 
 # -- on the client -------------------------------------------------------------------------
@@ -197,7 +194,7 @@ def run_batch(
 def make_batches(runs: Sequence[RunSpec], threads: int) -> list[list[RunSpec]]:
     """Cut runs into batches of one domain each, in grid order.
 
-    The batch size is ``len(runs) / (4 threads)`` clamped to ``[1, 8]``; each domain's
+    The batch size is ``len(runs) / (8 threads)`` clamped to ``[1, 8]``; each domain's
     runs are cut into that many nearly equal batches.
     """
     size = max(1, min(MAX_BATCH, len(runs) // max(1, _BATCHES_PER_THREAD * threads)))
@@ -286,8 +283,7 @@ def _collect(
         for fut in queue:
             batch = pending.pop(fut)
             if fut.status == "finished":
-                res = fut.result()
-                rows, later = res["rows"], res["pending"]
+                rows = fut.result()
             else:
                 exc = fut.exception()
                 what = f"{type(exc).__name__}: {exc}" if exc is not None else fut.status
@@ -296,8 +292,6 @@ def _collect(
                     row = empty_row(spec)
                     row["message"] = " ".join(f"task failed: {what}".split())[:500]
                     rows.append(row)
-                later = []
-                res = {"restart": False}
             rows = [r for r in rows if r["key"] in owed]
             if rows:
                 store.write_part(rows)
@@ -305,30 +299,10 @@ def _collect(
                 errors += sum(r["status"] != "ok" for r in rows)
                 bar.update(len(rows))
                 bar.set_postfix_str(f"errors={errors}", refresh=False)
-            if later:
-                nxt = submit(later)
-                pending[nxt] = later
-                queue.add(nxt)
-            if res.get("restart") and res.get("worker"):
-                _restart(c, res["worker"])
             fut.release()
     finally:
         for fut in pending:
             fut.cancel()
-
-
-def _restart(c: Client, address: str) -> None:
-    log.warning("restarting worker %s to end a run past its time limit", address)
-    try:
-        status = c.restart_workers([address], raise_for_error=False)
-    except Exception as exc:  # the sweep goes on with one busy thread
-        status = {address: f"failed ({exc})"}
-    if status.get(address) != "OK":
-        log.warning(
-            "could not restart worker %s (%s): a run past its time limit keeps running there",
-            address,
-            status.get(address),
-        )
 
 
 def run_study(
