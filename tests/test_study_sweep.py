@@ -264,6 +264,15 @@ def test_output_folder_errors(tmp_path: Path) -> None:
     with ResultStore(tmp_path / "o"), pytest.raises(StudyError, match="another sweep"):
         ResultStore(tmp_path / "o")
     r = subprocess.run(
+        [sys.executable, "-m", "swarmsim", "sweep", str(study), "--out", str(tmp_path / "o2"),
+         "--scheduler", "tcp://127.0.0.1:9"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert r.returncode == 2
+    assert r.stderr.startswith("swarmsim: error: cannot reach the Dask scheduler at tcp://")
+    assert r.stderr.count("\n") == 1
+    assert not (tmp_path / "o2").exists()
+    r = subprocess.run(
         [sys.executable, "-m", "swarmsim", "sweep", "report", str(tmp_path / "none")],
         capture_output=True, text=True,
     )  # fmt: skip

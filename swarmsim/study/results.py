@@ -192,6 +192,18 @@ class ResultStore:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    @staticmethod
+    def remove_empty(out: str | os.PathLike[str]) -> None:
+        """Remove a sweep's folder that holds no rows (only what a sweep creates first)."""
+        folder = Path(out)
+        if not folder.is_dir() or _part_paths(folder) or (folder / _RESULTS).exists():
+            return
+        for name in (_META, _LOCK):
+            (folder / name).unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            (folder / _PARTS).rmdir()
+            folder.rmdir()
+
     def existing(self) -> pd.DataFrame:
         """Every row on disk (archive, results, parts), the last one of each key."""
         return _merge(_frames(self.folder))
@@ -217,7 +229,12 @@ class ResultStore:
         """Write finished rows as the next part file (atomically); returns its path."""
         path = self.folder / _PARTS / f"part-{self._next:06d}.parquet"
         self._next += 1
-        _write_parquet(pd.DataFrame(list(rows)), path)
+        try:
+            _write_parquet(pd.DataFrame(list(rows)), path)
+        except OSError as exc:
+            raise StudyError(
+                f"cannot write finished rows: {exc.strerror or exc}", path=str(path)
+            ) from None
         return path
 
     def compact(self, runs: Sequence[RunSpec], simulate: bool) -> pd.DataFrame:

@@ -74,7 +74,8 @@ MAX_BATCH = 8
 _BATCHES_PER_THREAD = 8
 # Retries of a task that raised (a run that fails does not raise: it is a row).
 RETRIES = 2
-# How long to wait for the first worker of an external cluster.
+# How long to wait for the scheduler of an external cluster, and for its first worker.
+CONNECT_TIMEOUT = 10.0
 WORKER_WAIT = 60.0
 
 
@@ -217,7 +218,7 @@ def _connect(client: Client | None, scheduler: str | None, workers: int | None) 
     address = scheduler or os.environ.get(SCHEDULER_ENV) or None
     if address:
         try:
-            c = Client(address, timeout=30)
+            c = Client(address, timeout=CONNECT_TIMEOUT)
         except (OSError, TimeoutError) as exc:
             raise StudyError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
         try:
@@ -264,7 +265,8 @@ def _collect(
     store: ResultStore,
     use_cache: bool,
     bar: Any,
-) -> None:
+) -> int:
+    """Run ``todo`` and write its rows; returns how many runs the cluster dropped unrun."""
     if use_cache:
         c.register_plugin(RunCachePlugin(), name=PLUGIN_NAME)
     threads = sum(c.nthreads().values()) or 1
@@ -279,9 +281,14 @@ def _collect(
 
     pending = {submit(b): b for b in batches}
     queue = as_completed(list(pending))
+    dropped = 0
     try:
         for fut in queue:
             batch = pending.pop(fut)
+            if fut.status == "cancelled":
+                # The cluster let go of the task (a scheduler that went away): not a row.
+                dropped += len(batch)
+                continue
             if fut.status == "finished":
                 rows = fut.result()
             else:
@@ -303,6 +310,7 @@ def _collect(
     finally:
         for fut in pending:
             fut.cancel()
+    return dropped
 
 
 def run_study(
@@ -352,6 +360,29 @@ def run_study(
     """
     runs = list(study.runs())
     simulate = study.simulate is not None
+    fresh = not os.path.exists(out)
+    try:
+        return _run(study, runs, simulate, out, client, scheduler, workers, cache, progress,
+                    rerun_failed)  # fmt: skip
+    except StudyError:
+        # Nothing ran (no cluster, say): leave no folder behind that was not there before.
+        if fresh:
+            ResultStore.remove_empty(out)
+        raise
+
+
+def _run(
+    study: Study,
+    runs: list[RunSpec],
+    simulate: bool,
+    out: str | os.PathLike[str],
+    client: Client | None,
+    scheduler: str | None,
+    workers: int | None,
+    cache: bool,
+    progress: bool | None,
+    rerun_failed: bool,
+) -> pd.DataFrame:
     with ResultStore(out) as store:
         have = store.existing()
         keys = {r.key for r in runs}
@@ -362,11 +393,12 @@ def run_study(
         store.write_meta(study, runs)
         log.info("%s: %d runs, %d to run", study.name, len(runs), len(todo))
         interrupted = False
+        dropped = 0
         bar = _progress_bar(len(runs), len(done), study.name, progress)
         try:
             if todo:
                 with _connect(client, scheduler, workers) as c:
-                    _collect(c, todo, study.texts(), store, cache, bar)
+                    dropped = _collect(c, todo, study.texts(), store, cache, bar)
         except KeyboardInterrupt:
             interrupted = True
         finally:
@@ -375,4 +407,10 @@ def run_study(
     table.attrs["sweep"] = {"runs": len(runs), "done_before": len(done), "to_run": len(todo)}
     if interrupted:
         raise SweepInterrupted(len(table), len(runs), str(out))
+    if dropped:
+        raise StudyError(
+            f"the Dask cluster dropped {dropped} runs unrun (did the scheduler go away?); "
+            f"{len(table)} of {len(runs)} runs are saved, run the sweep again to resume",
+            path=str(out),
+        )
     return table
