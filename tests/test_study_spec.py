@@ -202,6 +202,19 @@ def test_columns_name_every_grid_parameter() -> None:
             "study.faults",
             "not available",
         ),
+        (
+            (
+                "[study.planners.greedy]",
+                "[study.planners.greedy]\n[study.simulate]\ndt = [0.1, -1]",
+            ),
+            "study.simulate.dt[1]",
+            "must be a finite number > 0",
+        ),
+        (
+            ("[study.planners.greedy]", "[study.planners.greedy]\n[study.simulate]\ntriger = 'x'"),
+            "study.simulate.triger",
+            "did you mean 'trigger'",
+        ),
     ],
 )
 def test_bad_study_is_one_line_naming_the_field(

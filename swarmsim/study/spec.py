@@ -735,7 +735,7 @@ class _Parser:
     # -- [study.simulate] --
 
     def simulate(self, table: dict[str, Any]) -> tuple[tuple[str, tuple[Any, ...]], ...]:
-        from swarmsim.simulation.run import SETTINGS
+        from swarmsim.simulation.run import SETTINGS, SimulationError, resolve_settings
 
         valid = ["mode", *[k for k in SETTINGS if k not in _SIM_RESERVED]]
         axes: list[tuple[str, tuple[Any, ...]]] = []
@@ -758,6 +758,12 @@ class _Parser:
                     self.choice(v, SIMULATE_MODES, f"{field}[{j}]" if is_axis else field)
                     for j, v in enumerate(values)
                 ]
+            else:
+                for j, v in enumerate(values):
+                    try:
+                        resolve_settings({key: v})
+                    except SimulationError as exc:
+                        raise self.error(str(exc), f"{field}[{j}]" if is_axis else field) from None
             self.no_repeats(values, field)
             axes.append((key, tuple(values)))
         if not any(k == "mode" for k, _ in axes):
