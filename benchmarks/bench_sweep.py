@@ -15,9 +15,11 @@ Seeded and offline: ``python benchmarks/bench_sweep.py [--quick] [--repeat K]``.
    ``--workers 1``, with and without ``--no-cache``: discs of radius 0.2 (the eroded
    free space has about 2,000 reflex vertices) and point robots (360).
 
-Each timed command gets a fresh output folder; it reports the command's wall clock and
-the sum of the runs' ``run_seconds`` (the work, without cluster start-up).  With
-``--repeat K`` each command runs K times and the best wall clock counts.
+Each timed command gets a fresh output folder; it reports the command's wall clock, the
+sum of the runs' ``run_seconds`` (without cluster start-up) and of their ``cpu_seconds``
+(CPU time of the run's thread, which other jobs on the machine do not inflate).  The two
+commands of a comparison run alternately; with ``--repeat K`` each runs K times and its
+best wall clock counts.
 """
 
 from __future__ import annotations
@@ -94,22 +96,35 @@ def expansion(repeat: int) -> None:
     )
 
 
-def timed(cmd: list[str], repeat: int) -> tuple[float, float]:
-    """Best wall clock of the command, and the sum of run_seconds of that run."""
+def _once(cmd: list[str]) -> tuple[float, float, float]:
     import pandas as pd
 
-    best = (float("inf"), float("nan"))
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "out"
+        t0 = time.perf_counter()
+        subprocess.run([*cmd, "--out", str(out), "--quiet"], check=True)
+        wall = time.perf_counter() - t0
+        table = pd.read_parquet(out / "results.parquet")
+        assert (table["status"] == "ok").all(), list(table["message"])
+        return wall, float(table["run_seconds"].sum()), float(table["cpu_seconds"].sum())
+
+
+def compare(
+    a: list[str], b: list[str], repeat: int
+) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Best (wall clock, sum of run_seconds, sum of cpu_seconds) of each command.
+
+    The commands run alternately, a, b, a, b..., which spreads the load of a shared
+    machine over both.
+    """
+    nan = float("nan")
+    best = [(float("inf"), nan, nan), (float("inf"), nan, nan)]
     for _ in range(repeat):
-        with tempfile.TemporaryDirectory() as tmp:
-            out = Path(tmp) / "out"
-            t0 = time.perf_counter()
-            subprocess.run([*cmd, "--out", str(out), "--quiet"], check=True)
-            wall = time.perf_counter() - t0
-            table = pd.read_parquet(out / "results.parquet")
-            assert (table["status"] == "ok").all(), list(table["message"])
-            if wall < best[0]:
-                best = (wall, float(table["run_seconds"].sum()))
-    return best
+        for i, cmd in enumerate((a, b)):
+            got = _once(cmd)
+            if got[0] < best[i][0]:
+                best[i] = got
+    return best[0], best[1]
 
 
 def main() -> None:
@@ -129,27 +144,33 @@ def main() -> None:
             study = Path(tmp) / "scaling40.toml"
             counts, seeds = ("[100, 200]", 2) if args.quick else ("[100, 200, 500, 1000]", 5)
             study.write_text(WORKERS.format(counts=counts, seeds=seeds))
-            w2, work2 = timed([*base, str(study), "--workers", "2"], args.repeat)
-            w1, work1 = timed([*base, str(study), "--workers", "1"], args.repeat)
+            two, one = compare(
+                [*base, str(study), "--workers", "2"],
+                [*base, str(study), "--workers", "1"],
+                args.repeat,
+            )
             n = 2 * 2 * 2 if args.quick else 40
             print(
-                f"workers: {n} runs; 2 workers {w2:.1f} s (runs {work2:.1f} s), 1 worker "
-                f"{w1:.1f} s (runs {work1:.1f} s); wall-clock ratio {w2 / w1:.2f}"
+                f"workers: {n} runs; 2 workers {two[0]:.1f} s (runs {two[1]:.1f} s, CPU "
+                f"{two[2]:.1f} s), 1 worker {one[0]:.1f} s (runs {one[1]:.1f} s, CPU "
+                f"{one[2]:.1f} s); wall-clock ratio {two[0] / one[0]:.2f}"
             )
         if "cache" in cases:
             n = 4 if args.quick else 20
             for radius in (0.2, 0.0):
                 study = Path(tmp) / f"cache{radius}.toml"
                 study.write_text(CACHE.format(seeds=n, radius=radius))
-                cached, work_c = timed([*base, str(study), "--workers", "1"], args.repeat)
-                fresh, work_f = timed(
-                    [*base, str(study), "--workers", "1", "--no-cache"], args.repeat
+                cached, fresh = compare(
+                    [*base, str(study), "--workers", "1"],
+                    [*base, str(study), "--workers", "1", "--no-cache"],
+                    args.repeat,
                 )
                 print(
                     f"cache: {n} runs on one 60-hole domain, radius {radius:g}; cached "
-                    f"{cached:.1f} s (runs {work_c:.1f} s), without {fresh:.1f} s (runs "
-                    f"{work_f:.1f} s); speed-up {fresh / cached:.2f}x wall clock, "
-                    f"{work_f / work_c:.2f}x runs"
+                    f"{cached[0]:.1f} s (runs {cached[1]:.1f} s, CPU {cached[2]:.1f} s), "
+                    f"without {fresh[0]:.1f} s (runs {fresh[1]:.1f} s, CPU {fresh[2]:.1f} s); "
+                    f"speed-up {fresh[0] / cached[0]:.2f}x wall clock, "
+                    f"{fresh[2] / cached[2]:.2f}x CPU"
                 )
 
 

@@ -125,7 +125,7 @@ radius = [0.0, 0.3]
     rows_cached = [execute(s, None, cache) for s in st.runs()]
     rows_fresh = [execute(s, None) for s in st.runs()]
     assert cache.misses == 1 and cache.hits == len(rows_cached) // 2 - 1
-    skip = {"plan_seconds", "run_seconds"}
+    skip = {"plan_seconds", "run_seconds", "cpu_seconds"}
     for a, b in zip(rows_cached, rows_fresh, strict=True):
         assert a["status"] == "ok", a["message"]
         assert {k: v for k, v in a.items() if k not in skip} == {

@@ -55,6 +55,7 @@ RESULT_COLUMNS = (
     "verified",
     "plan_seconds",
     "run_seconds",
+    "cpu_seconds",
     "status",
     "message",
     "worker",
@@ -340,6 +341,7 @@ def empty_row(spec: RunSpec) -> dict[str, Any]:
         verified=False,
         plan_seconds=nan,
         run_seconds=nan,
+        cpu_seconds=nan,
         status="error",
         message="",
         worker=None,
@@ -392,6 +394,7 @@ def execute(
     cache = cache or RunCache(enabled=False)
     progress = progress or Progress()
     t0 = time.perf_counter()
+    c0 = time.thread_time()
     row = empty_row(spec)
     progress.row = row
 
@@ -446,6 +449,8 @@ def execute(
         row["message"] = _one_line(f"{progress.stage}: {type(exc).__name__}: {exc}")
     elapsed = time.perf_counter() - t0
     row["run_seconds"] = elapsed
+    # CPU time of this thread: what the run cost, whatever else shares the machine.
+    row["cpu_seconds"] = time.thread_time() - c0
     if row["status"] == "ok" and spec.time_limit is not None and elapsed > spec.time_limit:
         row["status"] = "timeout"
         row["message"] = (

@@ -41,6 +41,7 @@ import contextlib
 import logging
 import math
 import os
+import signal
 import sys
 import threading
 from collections import OrderedDict
@@ -114,6 +115,22 @@ class RunCachePlugin(WorkerPlugin):
 
     def teardown(self, worker: Any) -> None:
         self.cache = None
+
+
+class _IgnoreInterrupts(WorkerPlugin):
+    """Workers of the embedded cluster leave Ctrl-C to the sweep, which stops them.
+
+    Ctrl-C in a terminal reaches every process of the group, the worker processes that
+    ``LocalCluster`` spawned too; without this each would die printing a traceback while
+    the sweep saves its rows and closes the cluster.
+    """
+
+    idempotent = True
+    name = "swarmsim-ignore-interrupts"
+
+    def setup(self, worker: Any) -> None:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 # -- on the worker -------------------------------------------------------------------------
@@ -237,11 +254,17 @@ def _connect(client: Client | None, scheduler: str | None, workers: int | None) 
     if n < 1:
         raise StudyError(f"--workers must be >= 1, got {n}")
     cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        # No dashboard; the scheduler's HTTP endpoints on a free port, not 8787.
+        scheduler_kwargs={"dashboard_address": ":0"},
     )
     try:
         c = Client(cluster)
         try:
+            c.register_plugin(_IgnoreInterrupts(), name=_IgnoreInterrupts.name)
             yield c
         finally:
             c.close()
