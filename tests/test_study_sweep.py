@@ -119,14 +119,16 @@ def test_changed_study_reruns_exactly_the_changed_runs(tmp_path: Path, client: C
 def test_errors_and_rerun_failed(tmp_path: Path, client: Client) -> None:
     text = (
         "[study]\n[[study.scenarios]]\n"
-        'kind = "random_holes"\nholes = 2\nside = 20.0\ncount = [4, 3000]\nspacing = 0.6\n'
+        'kind = "random_holes"\nholes = 2\nside = 20.0\ncount = 4\nawake = [[0], [7]]\n'
         "[study.planners.greedy]\n"
     )
     study = _write(tmp_path, text)
     out = tmp_path / "out"
     table = swarmsim.sweep(study, out=out, client=client, progress=False)
     assert list(table["status"]) == ["ok", "error"]
-    assert table["message"][1].startswith("scenario: random_holes: robots.count: cannot place")
+    assert table["message"][1] == (
+        "scenario: random_holes: robots.awake: awake index 7 is out of range for 4 robots"
+    )
     assert math.isnan(table["makespan"][1]) and not table["verified"][1]
     again = swarmsim.sweep(study, out=out, client=client, progress=False, rerun_failed=True)
     assert again.attrs["sweep"]["to_run"] == 1
