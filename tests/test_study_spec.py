@@ -215,6 +215,8 @@ def test_columns_name_every_grid_parameter() -> None:
             "study.simulate.triger",
             "did you mean 'trigger'",
         ),
+        (('[study]\nname = "t"', 'seeds = 2\n[study]\nname = "t"'), "seeds", "'study.seeds'"),
+        (("[study]", "[stduy]"), "stduy", "did you mean 'study'"),
     ],
 )
 def test_bad_study_is_one_line_naming_the_field(

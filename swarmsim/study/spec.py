@@ -477,16 +477,15 @@ class _Parser:
 
     def study(self, data: dict[str, Any]) -> Study:
         for key in data:
-            if key != "study":
-                raise self.error(
-                    "unknown table; a study file has one [study] table"
-                    + (
-                        " (did you mean 'study'?)"
-                        if difflib.get_close_matches(key, ["study"])
-                        else ""
-                    ),
-                    key,
-                )
+            if key == "study":
+                continue
+            if key in _STUDY_KEYS:
+                what = f"unknown top-level key; did you mean 'study.{key}' (put it under [study])?"
+            elif difflib.get_close_matches(key, ["study"]):
+                what = "unknown table; did you mean 'study'?"
+            else:
+                what = "unknown table; a study file has one [study] table"
+            raise self.error(what, key)
         if "study" not in data:
             raise self.error("missing table [study]", "study")
         table = self.table(data["study"], "study")
