@@ -9,6 +9,10 @@ the first moment a waker reaches the end of a leg aimed at it.
 Dijkstra over wake events) and :func:`verify` checks a schedule against its instance with
 nothing but shapely predicates and that recomputation: it shares no code with the planners
 or the geometry kernel.
+
+"Woken by nobody" (initially awake, or never woken) is :data:`NOBODY` (-1) in every
+Python value (``Schedule.woken_by``, ``Recording.woken_by``); the JSON formats write it
+as ``null`` (Schedule and Report JSON) or keep -1 (the recording's int64 array).
 """
 
 from __future__ import annotations
@@ -25,11 +29,14 @@ from numpy.typing import ArrayLike, NDArray
 from swarmsim.errors import ScheduleError
 from swarmsim.instance import Instance
 
-__all__ = ["FORMAT", "Leg", "Route", "Schedule", "timeline", "verify"]
+__all__ = ["FORMAT", "NOBODY", "Leg", "Route", "Schedule", "timeline", "verify"]
 
 FORMAT = "swarmsim.schedule/1"
-# Allowed cut into the true free space's round corners, as a fraction of the radius.
-_CHORD = 0.01
+#: The waker of a robot woken by nobody (initially awake, or never woken).
+NOBODY = -1
+# Allowed cut into the true free space, as a fraction of the radius: only rounding, since the
+# kernel's free space is eroded by r (1 - 1e-9) with polygonal corners around the round ones.
+_SLACK = 1e-9
 
 
 def _ro(a: ArrayLike, dtype: Any = np.float64) -> NDArray[Any]:
@@ -89,7 +96,10 @@ class Schedule:
     radius, speed : float
     wake_time : ndarray of shape (M,)
         Planned wake time per robot (0 for the initially awake).
-    woken_by : tuple of (int or None)
+    woken_by : ndarray of shape (M,), int64
+        The planned waker of each robot; :data:`NOBODY` (-1) for the initially awake
+        and the never woken.  Given as a sequence with ``None`` for nobody, it is
+        converted.
     routes : tuple of Route
     makespan : float
         Largest wake time over the scenario robots.
@@ -107,11 +117,17 @@ class Schedule:
     radius: float
     speed: float
     wake_time: NDArray[np.float64]
-    woken_by: tuple[int | None, ...]
+    woken_by: NDArray[np.int64]
     routes: tuple[Route, ...]
     makespan: float
     makespan_all: float
     info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        by: Any = self.woken_by
+        if not (isinstance(by, np.ndarray) and by.dtype.kind in "iu"):
+            by = [NOBODY if b is None else int(b) for b in by]
+        object.__setattr__(self, "woken_by", _ro(by, np.int64))
 
     @property
     def n_robots(self) -> int:
@@ -182,8 +198,8 @@ class Schedule:
         )
 
     # -- JSON --------------------------------------------------------------------------
-    def to_json(self) -> dict[str, Any]:
-        """The Schedule JSON (a dict of plain Python values)."""
+    def to_dict(self) -> dict[str, Any]:
+        """The Schedule JSON as a dict of plain Python values (nobody: ``null``)."""
         return {
             "format": FORMAT,
             "planner": self.planner,
@@ -194,7 +210,7 @@ class Schedule:
             "radius": self.radius,
             "speed": self.speed,
             "wake_time": self.wake_time.tolist(),
-            "woken_by": list(self.woken_by),
+            "woken_by": [None if b == NOBODY else b for b in self.woken_by.tolist()],
             "makespan": self.makespan,
             "makespan_all": self.makespan_all,
             "routes": [
@@ -208,8 +224,9 @@ class Schedule:
         }
 
     @classmethod
-    def from_json(cls, data: dict[str, Any]) -> Schedule:
-        """Read a Schedule JSON dict back; the stored times are kept as claimed.
+    def from_dict(cls, data: dict[str, Any]) -> Schedule:
+        """Read a Schedule JSON dict (:meth:`to_dict`) back; the stored times are kept as
+        claimed.
 
         Raises
         ------
@@ -235,7 +252,7 @@ class Schedule:
                 radius=float(data["radius"]),
                 speed=float(data["speed"]),
                 wake_time=_ro([math.inf if t is None else t for t in data["wake_time"]]),
-                woken_by=tuple(None if b is None else int(b) for b in data["woken_by"]),
+                woken_by=_ro([NOBODY if b is None else int(b) for b in data["woken_by"]], np.int64),
                 routes=routes,
                 makespan=float(data["makespan"]),
                 makespan_all=float(data["makespan_all"]),
@@ -250,7 +267,7 @@ def timeline(
     awake: tuple[int, ...] | list[int],
     speed: float,
     routes: tuple[Route, ...] | list[Route],
-) -> tuple[NDArray[np.float64], tuple[int | None, ...]]:
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Wake times recomputed from routes alone.
 
     Each robot starts its route at its wake time and advances by ``length / speed``; the
@@ -259,10 +276,11 @@ def timeline(
     Returns
     -------
     wake_time : ndarray of shape (n,), float64 (``inf`` for robots never woken)
-    woken_by : tuple of (int or None), length n
+    woken_by : ndarray of shape (n,), int64 (:data:`NOBODY` for the initially awake and
+        the never woken)
     """
     wake = np.full(n, math.inf)
-    by: list[int | None] = [None] * n
+    by = np.full(n, NOBODY, dtype=np.int64)
     by_robot: dict[int, list[Route]] = {}
     for r in routes:
         by_robot.setdefault(r.robot, []).append(r)
@@ -285,7 +303,7 @@ def timeline(
                     wake[j] = clock
                     by[j] = robot
                     heapq.heappush(heap, (clock, robot, j))
-    return wake, tuple(by)
+    return wake, by
 
 
 def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDArray[np.float64]:
@@ -316,8 +334,17 @@ def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDA
     ScheduleError
         Naming the first violated property.
     """
-    scale = instance.domain.diagonal
-    tol = rtol * scale
+    tol = rtol * instance.domain.diagonal
+    _check_header(schedule, instance)
+    F = _FreeSpaceTest.of(instance, tol)
+    _check_steiner(schedule.robots, instance.n_robots, F)
+    segs, owners = _check_routes(schedule, instance, tol, F.P_tol)
+    _check_segments_free(segs, owners, F)
+    return _check_times(schedule, instance.n_robots, rtol)
+
+
+def _check_header(schedule: Schedule, instance: Instance) -> None:
+    """Scenario robots first and as the instance's; awake set, radius, speed, metric."""
     n = instance.n_robots
     R = schedule.robots
     m = len(R)
@@ -333,18 +360,58 @@ def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDA
         raise ScheduleError("radius or speed differ from the instance's")
     if schedule.metric not in ("geodesic", "visibility"):
         raise ScheduleError(f"unknown metric {schedule.metric!r}")
-    P = instance.domain.polygon
-    # The free space, slightly widened: float wake points may sit a rounding error outside,
-    # and the kernel's free space replaces round corners by chords that cut up to 0.5% of r
-    # into them; 1% of r is allowed here.
-    F = P.buffer(-instance.radius * (1 - _CHORD)) if instance.radius > 0 else P
-    F_tol = F.buffer(tol)
-    P_tol = P.buffer(tol)
-    shapely.prepare(F_tol)
-    shapely.prepare(P_tol)
-    if m > n and not shapely.intersects_xy(F_tol, R[n:, 0], R[n:, 1]).all():
-        bad = n + int(np.flatnonzero(~shapely.intersects_xy(F_tol, R[n:, 0], R[n:, 1]))[0])
-        raise ScheduleError(f"Steiner robot {bad} at {R[bad].tolist()} is not in the free space")
+
+
+@dataclass(frozen=True)
+class _FreeSpaceTest:
+    """Membership in the free space, decided exactly from the domain: a point or segment is
+    in ``F`` when it lies in ``P`` (widened by ``tol`` for rounding) and, for discs, at least
+    ``r (1 - _SLACK) - tol`` from every wall.  No eroded polygon is built, so no polygonal
+    approximation of the round corners enters the check."""
+
+    P_tol: Any
+    boundary: Any
+    clearance: float
+
+    @classmethod
+    def of(cls, instance: Instance, tol: float) -> _FreeSpaceTest:
+        P = instance.domain.polygon
+        P_tol = P.buffer(tol)
+        shapely.prepare(P_tol)
+        r = instance.radius
+        clearance = r * (1 - _SLACK) - tol if r > 0 else -math.inf
+        return cls(P_tol, P.boundary, clearance)
+
+    def covers(self, geoms: NDArray[Any]) -> NDArray[np.bool_]:
+        """(K,) bool: which geometries (points or segments) lie in the free space."""
+        inside = np.asarray(shapely.covers(self.P_tol, geoms), dtype=bool)
+        if self.clearance > 0 and inside.any():
+            idx = np.flatnonzero(inside)
+            inside[idx] = shapely.distance(self.boundary, geoms[idx]) >= self.clearance
+        return inside
+
+
+def _check_steiner(R: NDArray[np.float64], n: int, F: _FreeSpaceTest) -> None:
+    """Every Steiner robot (rows ``n:`` of ``R``) in the free space."""
+    if len(R) > n:
+        ok = F.covers(shapely.points(R[n:]))
+        if not ok.all():
+            bad = n + int(np.flatnonzero(~ok)[0])
+            raise ScheduleError(
+                f"Steiner robot {bad} at {R[bad].tolist()} is not in the free space"
+            )
+
+
+def _check_routes(
+    schedule: Schedule, instance: Instance, tol: float, P_tol: Any
+) -> tuple[list[NDArray[np.float64]], list[tuple[int, int]]]:
+    """One route per known robot, connected legs, wake legs ending in contact or sight.
+
+    Returns the routes' segments (arrays of shape (K, 2, 2)) and the (robot, leg) of each
+    segment, for the free-space test.
+    """
+    R = schedule.robots
+    m = len(R)
     seen: set[int] = set()
     segs: list[NDArray[np.float64]] = []
     owners: list[tuple[int, int]] = []
@@ -368,34 +435,59 @@ def verify(schedule: Schedule, instance: Instance, *, rtol: float = 1e-9) -> NDA
                 segs.append(np.stack([p[:-1], p[1:]], axis=1))
                 owners.extend([(route.robot, k)] * (len(p) - 1))
             here = p[-1]
-            j = leg.target
-            if j is None:
-                continue
-            if not 0 <= j < m:
-                raise ScheduleError(f"robot {route.robot} leg {k}: unknown target {j}")
-            if schedule.metric == "geodesic":
-                gap = float(np.hypot(*(here - R[j])))
-                if gap > 2 * instance.radius + tol:
-                    raise ScheduleError(
-                        f"robot {route.robot} leg {k} ends {gap:.6g} from its target {j}, "
-                        f"more than the contact distance {2 * instance.radius:g}"
-                    )
-            else:
-                sight = shapely.linestrings([here, R[j]])
-                if not (np.allclose(here, R[j]) or P_tol.covers(sight)):
-                    raise ScheduleError(
-                        f"robot {route.robot} leg {k} ends at {here.tolist()}, which does not "
-                        f"see its target {j}"
-                    )
-    if segs:
-        all_segs = np.concatenate(segs)
-        inside = shapely.covers(F_tol, shapely.linestrings(all_segs))
-        if not inside.all():
-            i = int(np.flatnonzero(~inside)[0])
-            robot, k = owners[i]
+            if leg.target is not None:
+                _check_wake_end(schedule, instance, route.robot, k, here, leg.target, tol, P_tol)
+    return segs, owners
+
+
+def _check_wake_end(
+    schedule: Schedule,
+    instance: Instance,
+    robot: int,
+    k: int,
+    here: NDArray[np.float64],
+    j: int,
+    tol: float,
+    P_tol: Any,
+) -> None:
+    """Leg ``k`` of ``robot``, ending at ``here``, wakes ``j``: a known robot, in reach."""
+    R = schedule.robots
+    if not 0 <= j < len(R):
+        raise ScheduleError(f"robot {robot} leg {k}: unknown target {j}")
+    if schedule.metric == "geodesic":
+        gap = float(np.hypot(*(here - R[j])))
+        if gap > 2 * instance.radius + tol:
             raise ScheduleError(
-                f"robot {robot} leg {k} leaves the free space on segment {all_segs[i].tolist()}"
+                f"robot {robot} leg {k} ends {gap:.6g} from its target {j}, "
+                f"more than the contact distance {2 * instance.radius:g}"
             )
+    else:
+        sight = shapely.linestrings([here, R[j]])
+        if not (np.allclose(here, R[j]) or P_tol.covers(sight)):
+            raise ScheduleError(
+                f"robot {robot} leg {k} ends at {here.tolist()}, which does not see its target {j}"
+            )
+
+
+def _check_segments_free(
+    segs: list[NDArray[np.float64]], owners: list[tuple[int, int]], F: _FreeSpaceTest
+) -> None:
+    """Every route segment inside the free space, tested in one vectorised call."""
+    if not segs:
+        return
+    all_segs = np.concatenate(segs)
+    inside = F.covers(shapely.linestrings(all_segs))
+    if not inside.all():
+        i = int(np.flatnonzero(~inside)[0])
+        robot, k = owners[i]
+        raise ScheduleError(
+            f"robot {robot} leg {k} leaves the free space on segment {all_segs[i].tolist()}"
+        )
+
+
+def _check_times(schedule: Schedule, n: int, rtol: float) -> NDArray[np.float64]:
+    """Everyone woken; claimed wake times, woken_by and makespans as recomputed."""
+    m = schedule.n_robots
     wake, by = timeline(m, schedule.awake, schedule.speed, schedule.routes)
     never = np.flatnonzero(~np.isfinite(wake))
     if len(never):

@@ -9,7 +9,6 @@ free-space samples that see the sleeper.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -20,7 +19,7 @@ from shapely.geometry import LineString, Point, Polygon
 from strategies import (
     combs,
     convex_hole_fields,
-    fast,
+    examples,
     grid_domains,
     l_shapes,
     points_in,
@@ -49,6 +48,11 @@ COMB = Domain(
 
 
 # -- helpers ---------------------------------------------------------------------------------
+
+
+def _oracle(domain: Domain, radius: float, pts) -> VisibilityOracle:
+    """Paths in the domain eroded by ``radius``, sight blocked by the domain's walls."""
+    return VisibilityOracle(domain.free_space(radius), pts, domain_space=domain.free_space(0.0))
 
 
 def _grid(bounds: tuple[float, float, float, float], n: int) -> tuple[np.ndarray, float]:
@@ -120,7 +124,7 @@ def test_visibility_polygon_matches_brute_force_fixed(domain: Domain) -> None:
     st.one_of(convex_hole_fields(), grid_domains(), l_shapes(), combs()),
     st.integers(0, 2**32 - 1),
 )
-@fast(25)
+@examples(25)
 def test_visibility_polygon_matches_brute_force_random(domain: Domain, seed: int) -> None:
     rng = np.random.default_rng(seed)
     for p in _generic_points(domain, rng, 2):
@@ -132,7 +136,7 @@ def test_visibility_polygon_matches_brute_force_random(domain: Domain, seed: int
         lambda d: st.tuples(st.just(d), points_in(d, 1, 3))
     )
 )
-@fast(25)
+@examples(25)
 def test_visibility_polygon_degenerate_viewpoints(scene: tuple[Domain, np.ndarray]) -> None:
     """Vertices, edge points, grid points and points collinear with two vertices."""
     domain, pts = scene
@@ -141,7 +145,7 @@ def test_visibility_polygon_degenerate_viewpoints(scene: tuple[Domain, np.ndarra
 
 
 @given(st.integers(3, 9), st.integers(0, 2**32 - 1))
-@fast(20)
+@examples(20)
 def test_visibility_polygon_of_convex_domain_is_the_domain(k: int, seed: int) -> None:
     rng = np.random.default_rng(seed)
     ang = np.sort(rng.uniform(0, 2 * math.pi, k))
@@ -193,7 +197,7 @@ def test_visibility_stops_at_a_pinch_point() -> None:
         lambda d: st.tuples(st.just(d), points_in(d, 1, 4))
     )
 )
-@fast(30)
+@examples(30)
 def test_windows_are_grazing_rays_to_the_boundary(scene: tuple[Domain, np.ndarray]) -> None:
     domain, pts = scene
     P = domain.free_space(0.0)
@@ -224,7 +228,7 @@ def test_gvd_asymmetric_hand_example() -> None:
     # From b to a's window (2,2)-(0,16/7): the foot (0.6, 2.2) is inside it.
     assert gvd(L_ROOM, 0.0, b, a) == pytest.approx(2 * math.sqrt(2), rel=1e-12)
     np.testing.assert_allclose(gvd_path(L_ROOM, 0.0, b, a), [b, (0.6, 2.2)], atol=1e-12)
-    vo = VisibilityOracle(L_ROOM, 0.0, [a, b])
+    vo = _oracle(L_ROOM, 0.0, [a, b])
     np.testing.assert_allclose(vo.distances, [[0, math.sqrt(370) / 3], [2 * math.sqrt(2), 0]])
     np.testing.assert_allclose(vo.wake_point(1, 0), (0.6, 2.2), atol=1e-12)
     # With discs of radius 0.3 the wake point must keep 0.3 from the floor: (2 + 1.7/3, 0.3).
@@ -245,10 +249,10 @@ def test_gvd_zero_when_visible_and_around_a_hole() -> None:
 
 
 @given(st.one_of(convex_hole_fields(), grid_domains(), combs()), st.integers(0, 2**32 - 1))
-@fast(20)
+@examples(20)
 def test_gvd_is_zero_exactly_when_in_sight(domain: Domain, seed: int) -> None:
     pts = _generic_points(domain, np.random.default_rng(seed), 8)
-    D = VisibilityOracle(domain, 0.0, pts).distances
+    D = _oracle(domain, 0.0, pts).distances
     for j in range(len(pts)):
         np.testing.assert_array_equal(D[:, j] == 0, _sees(domain.polygon, pts[j], pts))
 
@@ -341,7 +345,7 @@ def _check_gvd(domain: Domain, radius: float, pts: np.ndarray, n_grid: int = 70)
     the sleeper and is as long as the distance.
     """
     F = domain.free_space(radius)
-    vo = VisibilityOracle(domain, radius, pts)
+    vo = _oracle(domain, radius, pts)
     D = vo.distances
     n = len(pts)
     assert np.all(np.diag(D) == 0)
@@ -391,7 +395,7 @@ def _rect_with_holes() -> st.SearchStrategy[Domain]:
 
 
 @given(_rect_with_holes().flatmap(lambda d: st.tuples(st.just(d), points_in(d, 2, 5))))
-@fast(30)
+@examples(30)
 def test_gvd_matches_brute_force_radius_zero(scene: tuple[Domain, np.ndarray]) -> None:
     domain, pts = scene
     _check_gvd(domain, 0.0, pts)
@@ -405,7 +409,7 @@ def _scene_with_radius(d: Domain) -> st.SearchStrategy[tuple[Domain, float, np.n
 
 
 @given(_rect_with_holes().flatmap(_scene_with_radius))
-@fast(25)
+@examples(25)
 def test_gvd_matches_brute_force_positive_radius(
     scene: tuple[Domain, float, np.ndarray],
 ) -> None:
@@ -424,12 +428,12 @@ def _transform(domain: Domain, f) -> Domain:
     st.integers(-50, 50),
     st.integers(-50, 50),
 )
-@fast(25)
+@examples(25)
 def test_gvd_invariant_under_translation_and_quarter_turn(
     scene: tuple[Domain, np.ndarray], dx: int, dy: int
 ) -> None:
     domain, pts = scene
-    D = VisibilityOracle(domain, 0.0, pts).distances
+    D = _oracle(domain, 0.0, pts).distances
     shift = np.array([dx / 4, dy / 2])  # exact on these (half-)integer domains
 
     def move(q: np.ndarray) -> np.ndarray:
@@ -440,12 +444,12 @@ def test_gvd_invariant_under_translation_and_quarter_turn(
         return np.stack([-q[:, 1], q[:, 0]], axis=1)
 
     for f in (move, turn):
-        D2 = VisibilityOracle(_transform(domain, f), 0.0, f(pts)).distances
+        D2 = _oracle(_transform(domain, f), 0.0, f(pts)).distances
         np.testing.assert_allclose(D2, D, rtol=1e-12, atol=1e-12)
 
 
 @given(convex_hole_fields(3, 2), st.integers(0, 2**32 - 1))
-@fast(10)
+@examples(10)
 def test_gvd_invariant_with_radius(domain: Domain, seed: int) -> None:
     rng = np.random.default_rng(seed)
     x0, y0, x1, y1 = domain.bounds
@@ -455,14 +459,14 @@ def test_gvd_invariant_with_radius(domain: Domain, seed: int) -> None:
     pts = cand[shapely.contains_xy(inner, cand[:, 0], cand[:, 1])][:5]
     if len(pts) < 2:
         return
-    D = VisibilityOracle(domain, r, pts).distances
+    D = _oracle(domain, r, pts).distances
     c = np.array([(x0 + x1) / 2, (y0 + y1) / 2])
 
     def turn(q: np.ndarray) -> np.ndarray:
         q = np.asarray(q) - c
         return np.stack([-q[:, 1], q[:, 0]], axis=1)
 
-    D2 = VisibilityOracle(_transform(domain, turn), r, turn(pts)).distances
+    D2 = _oracle(_transform(domain, turn), r, turn(pts)).distances
     np.testing.assert_allclose(D2, D, rtol=1e-7, atol=1e-9)
 
 
@@ -480,7 +484,9 @@ def test_gvd_unreachable_is_inf() -> None:
     assert 0 < gvd(dom, 0.0, a, b) < math.inf
 
 
-def test_gvd_timing_200_robots_20_holes() -> None:
+def test_gvd_at_scale_200_robots_20_holes() -> None:
+    # The size the module docstring quotes: 200 robots among 20 holes, with the properties
+    # an independent computation checks cheaply at that size.
     rng = np.random.default_rng(3)
     holes: list[np.ndarray] = []
     polys: list[Polygon] = []
@@ -494,8 +500,36 @@ def test_gvd_timing_200_robots_20_holes() -> None:
             polys.append(poly)
     dom = Domain([(0, 0), (100, 0), (100, 100), (0, 100)], holes)
     pts = _generic_points(dom, rng, 200)
-    t0 = time.perf_counter()
-    D = VisibilityOracle(dom, 0.0, pts).distances
-    elapsed = time.perf_counter() - t0
+    assert len(pts) == 200
+    vo = _oracle(dom, 0.0, pts)
+    D = vo.distances
     assert np.isfinite(D).all() and (D >= 0).all()
-    assert elapsed < 10.0
+    # Zero exactly where the robots see each other (shapely on every pair: generic points,
+    # so no grazing sight lines).
+    i, j = np.triu_indices(len(pts), 1)
+    area = Polygon(dom.outer, dom.holes)
+    shapely.prepare(area)
+    seen = shapely.covers(area, shapely.linestrings(np.stack([pts[i], pts[j]], axis=1)))
+    want = np.eye(len(pts), dtype=bool)
+    want[i, j] = want[j, i] = seen
+    np.testing.assert_array_equal(D == 0, want)
+    # Never longer than walking to the sleeper, nor than walking to any robot k first and
+    # going on from there: G[i, k] + D[k, j] >= D[i, j].
+    G = vo.geodesic.distances
+    assert (D <= G * (1 + 1e-12) + 1e-12).all()
+    detour = (G[:, :, None] + D[None, :, :]).min(axis=1)
+    assert (D <= detour * (1 + 1e-12) + 1e-12).all()
+
+
+def test_pair_distances_are_the_matrix_entries_and_discs_need_the_domain() -> None:
+    pts = np.array([(1, 1), (10, 10), (19, 19), (1, 19), (10, 1), (18, 8)], dtype=float)
+    full = _oracle(SQUARE_HOLES, 0.3, pts).distances
+    i = np.array([0, 5, 3, 1, 2, 2])
+    j = np.array([2, 0, 3, 4, 1, 5])
+    # A fresh oracle computes only the columns asked for, and gets the same numbers.
+    np.testing.assert_array_equal(_oracle(SQUARE_HOLES, 0.3, pts).pair_distances(i, j), full[i, j])
+    with pytest.raises(ValueError, match="domain_space"):
+        VisibilityOracle(SQUARE_HOLES.free_space(0.3), pts)
+    # At radius 0 the free space is the domain: no domain_space needed.
+    at_zero = VisibilityOracle(SQUARE_HOLES.free_space(0.0), pts).distances
+    np.testing.assert_array_equal(at_zero, _oracle(SQUARE_HOLES, 0.0, pts).distances)

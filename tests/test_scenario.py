@@ -12,9 +12,10 @@ from typing import Any
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.distance import pdist
+from strategies import examples
 
 from swarmsim.errors import ScenarioError, UnreachableError
 from swarmsim.geometry.domain import Domain
@@ -286,7 +287,7 @@ def test_to_toml_rejects_values_toml_cannot_hold() -> None:
 finite = st.floats(min_value=0.0, max_value=10.0, allow_nan=False, allow_infinity=False)
 
 
-@settings(max_examples=40, deadline=None)
+@examples(40)
 @given(
     pts=st.lists(st.tuples(finite, finite), min_size=1, max_size=8),
     speed=st.floats(min_value=1e-6, max_value=1e6),
@@ -768,6 +769,42 @@ def test_save_scenario_with_unwritable_value_leaves_nothing(tmp_path: Path) -> N
     sc = Scenario(loads_scenario(MINIMAL).instance, render={"bad": None})
     with pytest.raises(ScenarioError):
         save_scenario(sc, tmp_path / "x.toml")
+    assert os.listdir(tmp_path) == []
+
+
+def test_save_scenario_keeps_the_mode_of_the_file_it_replaces(tmp_path: Path) -> None:
+    sc = loads_scenario(MINIMAL)
+    target = tmp_path / "kept.toml"
+    target.write_text("old contents")
+    target.chmod(0o600)
+    save_scenario(sc, target)
+    assert os.stat(target).st_mode & 0o777 == 0o600
+    assert load_scenario(target).instance == sc.instance
+    fresh = tmp_path / "fresh.toml"
+    plain = tmp_path / "plain.txt"
+    plain.write_text("x")
+    save_scenario(sc, fresh)
+    assert os.stat(fresh).st_mode & 0o777 == os.stat(plain).st_mode & 0o777
+    assert fresh.read_bytes() == scenario_to_toml(sc).encode("utf-8")
+
+
+def test_save_scenario_onto_a_folder_fails_cleanly(tmp_path: Path) -> None:
+    sc = loads_scenario(MINIMAL)
+    target = tmp_path / "folder.toml"
+    target.mkdir()
+    with pytest.raises(ScenarioError) as info:
+        save_scenario(sc, target)
+    assert str(info.value).startswith(f"{target}: cannot write the file: ")
+    assert os.listdir(tmp_path) == ["folder.toml"]
+    assert os.listdir(target) == []
+
+
+def test_save_scenario_with_no_room_for_a_temporary_name(tmp_path: Path) -> None:
+    # The name fits the file system, the temporary name beside it does not.
+    target = tmp_path / ("s" * 240 + ".toml")
+    with pytest.raises(ScenarioError) as info:
+        save_scenario(loads_scenario(MINIMAL), target)
+    assert str(info.value) == f"{target}: cannot write the file: File name too long"
     assert os.listdir(tmp_path) == []
 
 

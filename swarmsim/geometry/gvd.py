@@ -43,7 +43,6 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
-from fractions import Fraction
 from functools import cached_property, cmp_to_key
 
 import numpy as np
@@ -53,7 +52,8 @@ from shapely.geometry import MultiPolygon, Polygon
 
 from swarmsim.geometry.domain import Domain, FreeSpace
 from swarmsim.geometry.geodesic import GeodesicOracle, min_plus
-from swarmsim.geometry.visibility import _ERR, segments_visible
+from swarmsim.geometry.predicates import cross_sign, in_wedge, tangent_to_wedge
+from swarmsim.geometry.visibility import segments_visible
 
 __all__ = ["VisibilityOracle", "gvd", "gvd_path", "visibility_polygon", "windows"]
 
@@ -84,42 +84,6 @@ BoolArray = NDArray[np.bool_]
 # -- exact predicates ----------------------------------------------------------------------
 
 
-def _cross_sign(p1: ArrayLike, q1: ArrayLike, p2: ArrayLike, q2: ArrayLike) -> NDArray[np.int8]:
-    """Exact sign of the cross product ``(q1 - p1) x (q2 - p2)``.
-
-    Parameters
-    ----------
-    p1, q1, p2, q2 : array_like of shape (..., 2), broadcastable
-        Points (float64).
-
-    Returns
-    -------
-    ndarray of the broadcast shape without the last axis, int8 in {-1, 0, 1}
-
-    Notes
-    -----
-    A floating-point filter with a forward error bound decides almost every sign; the rest
-    are recomputed in rational arithmetic from the input coordinates.
-    """
-    arrs = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (p1, q1, p2, q2)))
-    shape = arrs[0].shape[:-1]
-    P1, Q1, P2, Q2 = (x.reshape(-1, 2) for x in arrs)
-    ax, ay = Q1[:, 0] - P1[:, 0], Q1[:, 1] - P1[:, 1]
-    bx, by = Q2[:, 0] - P2[:, 0], Q2[:, 1] - P2[:, 1]
-    left, right = ax * by, ay * bx
-    c = left - right
-    err = _ERR * (np.abs(left) + np.abs(right))
-    out = np.sign(c).astype(np.int8)
-    # err == 0 means both products vanish, hence a zero factor, hence exactly equal
-    # coordinates: the sign 0 is exact then.
-    unsure = (np.abs(c) <= err) & (err > 0)
-    for k in np.flatnonzero(unsure).tolist():
-        p, q, r, s = (tuple(map(Fraction, a[k].tolist())) for a in (P1, Q1, P2, Q2))
-        v = (q[0] - p[0]) * (s[1] - r[1]) - (q[1] - p[1]) * (s[0] - r[0])
-        out[k] = (v > 0) - (v < 0)
-    return out.reshape(shape)
-
-
 def _in_closed_wedge(fs: FreeSpace, vertex: IntArray, src: ArrayLike, dst: ArrayLike) -> BoolArray:
     """Whether direction ``dst - src`` leaves each vertex into its closed free wedge (exact).
 
@@ -134,11 +98,8 @@ def _in_closed_wedge(fs: FreeSpace, vertex: IntArray, src: ArrayLike, dst: Array
     ndarray of shape (M,), bool
     """
     V = fs.vertices
-    v = V[vertex]
-    c1 = _cross_sign(v, V[fs.nxt[vertex]], src, dst)  # > 0: ccw of the outgoing edge
-    c2 = _cross_sign(src, dst, v, V[fs.wedge_end_vertex[vertex]])  # > 0: cw of the end
-    reflex = fs.reflex[vertex]
-    return np.where(reflex, ~((c1 < 0) & (c2 < 0)), (c1 >= 0) & (c2 >= 0))
+    first, last = V[fs.nxt[vertex]], V[fs.wedge_end_vertex[vertex]]
+    return in_wedge(V[vertex], first, last, src, dst, fs.reflex[vertex])
 
 
 # -- where a point stands, what it sees ----------------------------------------------------
@@ -162,7 +123,7 @@ def _locate(fs: FreeSpace, p: FloatArray) -> tuple[IntArray, IntArray]:
     lo, hi = np.minimum(V, W), np.maximum(V, W)
     box = np.all((lo <= p) & (p <= hi), axis=1)
     idx = np.flatnonzero(box)
-    on = idx[_cross_sign(V[idx], W[idx], V[idx], p) == 0] if len(idx) else idx
+    on = idx[cross_sign(V[idx], W[idx], V[idx], p) == 0] if len(idx) else idx
     return at, on
 
 
@@ -202,8 +163,8 @@ def _window_rays(fs: FreeSpace, view: _View) -> tuple[IntArray, FloatArray, IntA
     wev = fs.wedge_end_vertex
     org = V[seen]
     d = org - p
-    s1 = _cross_sign(p, org, org, V[nxt[seen]])
-    s2 = _cross_sign(p, org, org, V[wev[seen]])
+    s1 = cross_sign(p, org, org, V[nxt[seen]])
+    s2 = cross_sign(p, org, org, V[wev[seen]])
     f1 = (s1 == 0) & (np.einsum("ij,ij->i", d, V[nxt[seen]] - org) > 0)
     f2 = (s2 == 0) & (np.einsum("ij,ij->i", d, V[wev[seen]] - org) > 0)
     same_side = ((s1 >= 0) & (s2 >= 0)) | ((s1 <= 0) & (s2 <= 0))
@@ -215,7 +176,7 @@ def _window_rays(fs: FreeSpace, view: _View) -> tuple[IntArray, FloatArray, IntA
     if not len(seen):
         return empty, np.zeros((0, 2)), empty
     # Rays (W) x vertices (V): exact side of every vertex, proper crossings of every edge.
-    o = _cross_sign(p, org[:, None, :], org[:, None, :], V[None, :, :])
+    o = cross_sign(p, org[:, None, :], org[:, None, :], V[None, :, :])
     crossing = (o * o[:, nxt]) < 0
     E = V[nxt] - V
     den = d[:, 0, None] * E[None, :, 1] - d[:, 1, None] * E[None, :, 0]
@@ -297,7 +258,7 @@ def _ray_groups(fs: FreeSpace, p: FloatArray, seen: IntArray) -> list[IntArray]:
     pt = p.tolist()
 
     def cmp(i: int, j: int) -> int:
-        return -int(_cross_sign(pt, V[i], pt, V[j]))
+        return -int(cross_sign(pt, V[i], pt, V[j]))
 
     for cluster in np.split(order, breaks):
         ids = seen[cluster].tolist()
@@ -305,7 +266,7 @@ def _ray_groups(fs: FreeSpace, p: FloatArray, seen: IntArray) -> list[IntArray]:
             ids = sorted(ids, key=cmp_to_key(cmp))
             run = [ids[0]]
             for i in ids[1:]:
-                if _cross_sign(pt, V[run[0]], pt, V[i]) == 0:
+                if cross_sign(pt, V[run[0]], pt, V[i]) == 0:
                     run.append(i)
                 else:
                     groups.append(np.array(run, dtype=np.int64))
@@ -360,7 +321,7 @@ def visibility_polygon(fs: FreeSpace, point: ArrayLike) -> Polygon | MultiPolygo
     D = V[rep] - p
     U = D / np.hypot(D[:, 0], D[:, 1])[:, None]
     U1 = np.roll(U, -1, axis=0)
-    cr = _cross_sign(p, V[rep], p, V[np.roll(rep, -1)])
+    cr = cross_sign(p, V[rep], p, V[np.roll(rep, -1)])
     mid = np.where((cr > 0)[:, None], U + U1, -(U + U1))
     opposite = cr == 0
     mid[opposite] = np.stack([-U[opposite, 1], U[opposite, 0]], axis=1)
@@ -392,7 +353,7 @@ def visibility_polygon(fs: FreeSpace, point: ArrayLike) -> Polygon | MultiPolygo
     empty |= ~np.isfinite(t[np.arange(K), best])
 
     def on_ray(k: NDArray[np.int64], q: NDArray[np.int64]) -> BoolArray:
-        cs = _cross_sign(p, V[rep[k]], p, V[q])
+        cs = cross_sign(p, V[rep[k]], p, V[q])
         return (cs == 0) & (np.einsum("ij,ij->i", V[rep[k]] - p, V[q] - p) > 0)
 
     def meet(k: NDArray[np.int64], e: NDArray[np.int64]) -> FloatArray:
@@ -564,33 +525,26 @@ def _segment_distance(U: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray
     return np.asarray(np.hypot(diff[..., 0], diff[..., 1]))
 
 
-def _nearly_tangent(F: FreeSpace, vertex: IntArray, direction: FloatArray) -> BoolArray:
-    """Like :func:`~swarmsim.geometry.geodesic.tangent_at`, with an angular slack.
+def _nearly_tangent(F: FreeSpace, vertex: IntArray, src: FloatArray, dst: FloatArray) -> BoolArray:
+    """Whether the leg ``src -> dst`` is tangent at ``vertex``, up to an angular slack.
 
     A candidate point is a rounded point of a window; a leg that runs exactly along an edge
     of ``F`` can come out a rounding error off its line and seem to cut the wedge.  Legs
-    within ``_TANGENT_SLACK`` radians of tangent are kept (this is only a filter).
+    within ``_TANGENT_SLACK`` radians of tangent are kept (this is only a filter):
+    :func:`~swarmsim.geometry.predicates.tangent_to_wedge` with that slack.
 
     Parameters
     ----------
     vertex : ndarray of shape (M,), int
-    direction : ndarray of shape (M, 2), float64
+    src, dst : ndarray of shape (M, 2), float64
 
     Returns
     -------
     ndarray of shape (M,), bool
     """
     V = F.vertices
-    u = V[F.nxt[vertex]] - V[vertex]
-    w = F.wedge_end[vertex]
-    dx, dy = direction[:, 0], direction[:, 1]
-    dn = np.hypot(dx, dy)
-    c1 = dx * u[:, 1] - dy * u[:, 0]
-    c2 = dx * w[:, 1] - dy * w[:, 0]
-    e1 = _TANGENT_SLACK * dn * np.hypot(u[:, 0], u[:, 1])
-    e2 = _TANGENT_SLACK * dn * np.hypot(w[:, 0], w[:, 1])
-    cuts = ((c1 > e1) & (c2 < -e2)) | ((c1 < -e1) & (c2 > e2))
-    return ~cuts
+    first, last = V[F.nxt[vertex]], V[F.wedge_end_vertex[vertex]]
+    return tangent_to_wedge(V[vertex], first, last, src, dst, slack=_TANGENT_SLACK)
 
 
 def _nearest_visible(
@@ -664,7 +618,7 @@ def _nearest_visible(
     L[L >= cap[:, None]] = np.inf
     if tangent:
         rr, cc = np.nonzero(np.isfinite(L))
-        ok = _nearly_tangent(F, u_vertex[rr], diff[rr, cc])
+        ok = _nearly_tangent(F, u_vertex[rr], U[rr], cand[rr, cc])
         L[rr[~ok], cc[~ok]] = np.inf
     n_ok = np.isfinite(L).sum(axis=1)
     order = np.argsort(L, axis=1, kind="stable")
@@ -711,14 +665,24 @@ class _Column:
 class VisibilityOracle:
     """Geodesic visibility distances (GVD) and paths among a fixed set of points.
 
+    Takes the arguments of :class:`~swarmsim.geometry.geodesic.GeodesicOracle` (the free
+    space the paths run in, the points), and the domain whose walls block sight.
+
     Parameters
     ----------
-    domain : Domain
-        The domain ``P``; sight is blocked by its walls only.
-    radius : float
-        Robot radius ``r >= 0``; paths run in ``F = domain.free_space(radius)``.
+    free_space : FreeSpace
+        ``F``, where the paths run (``domain.free_space(r)`` for robots of radius ``r``).
     points : array_like of shape (N, 2)
         Points of ``F`` (robot centres). Kernels trust this: validate first.
+    domain_space : FreeSpace, optional
+        The domain ``P`` as a free space of radius 0 (``domain.free_space(0.0)``); sight is
+        blocked by its walls only.  Default: ``free_space``, which is ``P`` when the radius
+        is 0; required when it is not.
+
+    Raises
+    ------
+    ValueError
+        ``free_space`` has a radius > 0 and no ``domain_space`` is given.
 
     Attributes
     ----------
@@ -727,6 +691,8 @@ class VisibilityOracle:
         ``F``.
     domain_space : FreeSpace
         ``P`` as a free space of radius 0 (for sight).
+    radius : float
+        ``free_space.radius``.
     geodesic : GeodesicOracle
         Geodesic distances in ``F`` among the points and to the reflex vertices of ``F``.
 
@@ -746,16 +712,21 @@ class VisibilityOracle:
     --------
     >>> from swarmsim import Domain
     >>> L = Domain([(0, 0), (10, 0), (10, 2), (2, 2), (2, 10), (0, 10)])
-    >>> vo = VisibilityOracle(L, 0.0, [(9, 1), (1, 5)])
+    >>> vo = VisibilityOracle(L.free_space(0.0), [(9, 1), (1, 5)])
     >>> round(float(vo.distances[1, 0]) ** 2, 9)  # 2 sqrt(2): to the window of (9, 1)
     8.0
     """
 
-    def __init__(self, domain: Domain, radius: float, points: ArrayLike) -> None:
-        self.domain = domain
-        self.radius = float(radius)
-        self.free_space = domain.free_space(self.radius)
-        self.domain_space = domain.free_space(0.0)
+    def __init__(
+        self, free_space: FreeSpace, points: ArrayLike, *, domain_space: FreeSpace | None = None
+    ) -> None:
+        if domain_space is None:
+            if free_space.radius != 0:
+                raise ValueError("a free space of radius > 0 needs the domain_space for sight")
+            domain_space = free_space
+        self.radius = free_space.radius
+        self.free_space = free_space
+        self.domain_space = domain_space
         pts = np.array(points, dtype=np.float64).reshape(-1, 2)
         pts.setflags(write=False)
         self.points = pts
@@ -783,6 +754,22 @@ class VisibilityOracle:
         """GVD from every point to point ``j``, shape (N,)."""
         self._ensure([j])
         return self._columns[j].dist.copy()
+
+    def pair_distances(self, i: ArrayLike, j: ArrayLike) -> FloatArray:
+        """GVD for selected pairs only (waker ``i``, sleeper ``j``), shape (P,).
+
+        Computes the columns of the sleepers in ``j`` only; the counterpart of
+        :meth:`swarmsim.geometry.geodesic.GeodesicOracle.pair_distances`.
+        """
+        ii = np.asarray(i, dtype=np.int64).ravel()
+        jj = np.asarray(j, dtype=np.int64).ravel()
+        cols = np.unique(jj).tolist()
+        self._ensure(cols)
+        out = np.empty(len(ii))
+        for c in cols:
+            sel = jj == c
+            out[sel] = self._columns[c].dist[ii[sel]]
+        return out
 
     def wake_point(self, i: int, j: int) -> FloatArray:
         """Where point ``i`` first sees point ``j`` along its shortest path, shape (2,).
@@ -959,7 +946,11 @@ def gvd(domain: Domain, radius: float, a: ArrayLike, b: ArrayLike) -> float:
     float
         0 when ``a`` sees ``b`` in the domain, ``inf`` when no reachable point sees it.
     """
-    vo = VisibilityOracle(domain, radius, np.array([a, b], dtype=np.float64))
+    vo = VisibilityOracle(
+        domain.free_space(radius),
+        np.array([a, b], dtype=np.float64),
+        domain_space=domain.free_space(0.0),
+    )
     return float(vo.column(1)[0])
 
 
@@ -976,5 +967,9 @@ def gvd_path(domain: Domain, radius: float, a: ArrayLike, b: ArrayLike) -> Float
     ValueError
         If no point reachable from ``a`` sees ``b``.
     """
-    vo = VisibilityOracle(domain, radius, np.array([a, b], dtype=np.float64))
+    vo = VisibilityOracle(
+        domain.free_space(radius),
+        np.array([a, b], dtype=np.float64),
+        domain_space=domain.free_space(0.0),
+    )
     return vo.path(0, 1)

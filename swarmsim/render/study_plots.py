@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from swarmsim.render import check_output, write_bytes
+from swarmsim.render.outputs import check_output, write_bytes
 
 __all__ = ["lateness_png", "plan_time_png", "ratio_png"]
 

@@ -22,11 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from swarmsim.errors import SwarmsimError
+from swarmsim.errors import ScheduleError, SwarmsimError
 from swarmsim.geometry.domain import Domain
 from swarmsim.instance import Instance
 from swarmsim.scenario import Scenario, loads_scenario
-from swarmsim.schedule import Schedule, verify
+from swarmsim.schedule import Schedule
 from swarmsim.study.domains import DOMAIN_KINDS
 from swarmsim.study.spec import RunSpec, canonical_json
 from swarmsim.study.toml_text import dumps
@@ -243,13 +243,14 @@ def plan_and_execute(
     options: dict[str, Any],
     simulation: dict[str, Any] | None,
     on_stage: Callable[[str], None] = lambda stage: None,
-) -> tuple[Schedule, Instance, dict[str, Any] | None]:
+) -> tuple[Schedule, dict[str, Any] | None]:
     """Plan a scenario and, when asked, execute the plan: the one call into the run API.
 
-    The study's planner, metric and options override the scenario's ``[planner]`` table
-    (whose options count only for its own planner), as ``swarmsim plan`` does.  With
-    ``simulation``, point robots are planned as discs of the simulation radius, as
-    ``swarmsim run`` does, so that plan and execution describe the same robots.
+    :func:`swarmsim.pipeline.plan_scenario` or :func:`~swarmsim.pipeline.run_scenario`
+    decide what runs, as for ``swarmsim plan`` and ``swarmsim run``: the study's planner,
+    metric and options over the scenario's ``[planner]`` table, point robots planned as
+    discs of the simulation radius when the run is simulated, and every schedule verified
+    exactly once (by the pipeline).
 
     Parameters
     ----------
@@ -260,54 +261,32 @@ def plan_and_execute(
     simulation : dict or None
         Simulation settings over the scenario's ``[simulation]`` table; None: plan only.
     on_stage : callable
-        Told ``"plan"`` and ``"simulate"`` as the run enters each stage.
+        Told ``"plan"``, or ``"plan and simulate"``, as the run enters the pipeline.
 
     Returns
     -------
     schedule : Schedule
-    instance : Instance
-        The instance the schedule was planned for (to verify it against).
+        Verified against the instance it was planned for.
     report : dict or None
-        The Report JSON of the execution.
-    """
-    from swarmsim.errors import InvalidInstanceError
-    from swarmsim.planners import plan
-    from swarmsim.simulation.run import (
-        SimulationError,
-        default_radius,
-        largest_radius,
-        resolve_settings,
-        simulate,
-    )
+        The Report JSON of the execution (None when not simulated).
 
-    table = dict(scenario.planner)
-    t_method = table.pop("method", None)
-    table.pop("metric", None)
-    opts = {**(table if t_method in (None, planner) else {}), **options}
-    inst = scenario.instance
-    settings = None
-    if simulation is not None:
-        on_stage("simulate")
-        settings = resolve_settings(scenario.simulation, simulation)
-        if inst.radius == 0:
-            asked = settings["radius"]
-            r_sim = float(asked) if asked is not None else default_radius(inst)
-            try:
-                inst = inst.replace(radius=r_sim)
-            except InvalidInstanceError as exc:
-                fit = largest_radius(inst.domain, inst.positions)
-                raise SimulationError(
-                    f"the robots are points, simulated as discs of radius {r_sim:g}: {exc}; "
-                    f"the largest radius they allow is {fit:.6g} (set radius in "
-                    "[study.simulate] or in the scenario's [simulation])"
-                ) from None
-    on_stage("plan")
-    sched = plan(inst, method=planner, metric=metric, **opts)
-    if settings is None:
-        return sched, inst, None
-    on_stage("simulate")
-    rec = simulate(scenario.instance, sched, settings=settings)
-    return sched, inst, rec.report()
+    Raises
+    ------
+    SwarmsimError
+        Whatever the pipeline raises (bad settings, planner refusals, a schedule that
+        fails verification).
+    """
+    from swarmsim.pipeline import plan_scenario, run_scenario
+
+    if simulation is None:
+        on_stage("plan")
+        planned = plan_scenario(scenario, planner=planner, metric=metric, options=options)
+        return planned.schedule, None
+    on_stage("plan and simulate")
+    run = run_scenario(
+        scenario, planner=planner, metric=metric, options=options, settings=simulation
+    )
+    return run.schedule, run.report.to_dict()
 
 
 # -- one run -------------------------------------------------------------------------------
@@ -389,7 +368,8 @@ def execute(
         :data:`SIMULATE_COLUMNS` when the run simulates).  ``status`` is ``"ok"``,
         ``"error"`` (``message`` says why, on one line) or ``"timeout"`` (the run
         finished past its time limit).  Every schedule is checked by
-        :func:`swarmsim.verify`; a schedule it rejects is an error.
+        :func:`swarmsim.verify` (inside the pipeline); a schedule it rejects is an
+        error.
     """
     cache = cache or RunCache(enabled=False)
     progress = progress or Progress()
@@ -409,7 +389,7 @@ def execute(
         if sim is not None:
             sim["ghost"] = sim.pop("mode") == "ghost"
             sim["seed"] = spec.seed
-        sched, planned, report = plan_and_execute(
+        sched, report = plan_and_execute(
             sc,
             planner=spec.planner,
             metric=spec.metric,
@@ -425,9 +405,7 @@ def execute(
             ratio=float(sched.makespan) / lb if lb > 0 else math.nan,
             plan_seconds=float(sched.info["planning_time"]),
         )
-        stage("verify")
-        verify(sched, planned)
-        row["verified"] = True
+        row["verified"] = True  # the pipeline verified it (a rejection raised)
         if report is not None:
             p50, p95, pmax = _lateness(report)
             executed = report["executed_makespan"]
@@ -442,6 +420,8 @@ def execute(
                 late_max=pmax,
             )
         row["status"] = "ok"
+    except ScheduleError as exc:
+        row["message"] = _one_line(f"verify: {exc}")
     except SwarmsimError as exc:
         row["message"] = _one_line(f"{progress.stage}: {exc}")
     except Exception as exc:  # a bug in one run must not end the study: record it

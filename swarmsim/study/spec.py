@@ -734,9 +734,10 @@ class _Parser:
     # -- [study.simulate] --
 
     def simulate(self, table: dict[str, Any]) -> tuple[tuple[str, tuple[Any, ...]], ...]:
-        from swarmsim.simulation.run import SETTINGS, SimulationError, resolve_settings
+        from swarmsim.errors import SimulationError
+        from swarmsim.simulation.settings import SimulationSettings
 
-        valid = ["mode", *[k for k in SETTINGS if k not in _SIM_RESERVED]]
+        valid = ["mode", *[k for k in SimulationSettings.names() if k not in _SIM_RESERVED]]
         axes: list[tuple[str, tuple[Any, ...]]] = []
         for key, raw in table.items():
             field = f"study.simulate.{key}"
@@ -760,7 +761,7 @@ class _Parser:
             else:
                 for j, v in enumerate(values):
                     try:
-                        resolve_settings({key: v})
+                        SimulationSettings.from_layers({key: v})
                     except SimulationError as exc:
                         raise self.error(str(exc), f"{field}[{j}]" if is_axis else field) from None
             self.no_repeats(values, field)
