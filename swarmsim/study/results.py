@@ -209,7 +209,7 @@ class ResultStore:
         return _merge(_frames(self.folder))
 
     def write_meta(self, study: Study, runs: Sequence[RunSpec]) -> None:
-        from swarmsim import __version__
+        from swarmsim.version import __version__
 
         write_json(
             self.folder / _META,
