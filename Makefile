@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup demo test test-deep lint bench clean
+.PHONY: setup demo test test-deep lint bench study clean
 
 # Two pytest workers (one a core here); work stealing keeps them busy to the end, whatever
 # the order of the long property tests.
@@ -20,6 +20,11 @@ setup: $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/swarmsim run scenarios/office.toml --planner cfa --out renders/office.mp4
+
+# The scaling study on a local Dask cluster (one worker per core); rerun to resume.
+study: $(STAMP)
+	$(BIN)/swarmsim sweep studies/scaling.toml --out results/scaling
+	$(BIN)/swarmsim sweep report results/scaling
 
 # Every test, the property tests with the derandomized `fast` hypothesis profile (tests/conftest.py).
 test: $(STAMP)
@@ -47,6 +52,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_simulation.py
 	$(BIN)/python benchmarks/bench_render.py
 	$(BIN)/python benchmarks/bench_contest.py --time-limit 20
+	$(BIN)/python benchmarks/bench_sweep.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis

@@ -5,10 +5,13 @@ layer (:mod:`swarmsim.pipeline`: :func:`plan_scenario`, :func:`run_scenario`,
 :func:`compare_planners`) is what the command line calls and what programs should call.
 """
 
+from typing import TYPE_CHECKING, Any
+
 from swarmsim.errors import (
     CliError,
     InvalidDomainError,
     InvalidInstanceError,
+    MemoryBudgetError,
     OutputError,
     PlannerError,
     RecordingError,
@@ -18,6 +21,7 @@ from swarmsim.errors import (
     ScenarioError,
     ScheduleError,
     SimulationError,
+    StudyError,
     SwarmsimError,
     UnreachableError,
 )
@@ -41,6 +45,9 @@ from swarmsim.schedule import NOBODY, Leg, Route, Schedule, verify
 from swarmsim.simulation import Recording, RunSettings, RunStats, SimulationSettings, simulate
 from swarmsim.version import __version__
 
+if TYPE_CHECKING:  # pragma: no cover
+    from swarmsim.study import sweep
+
 __all__ = [
     "NOBODY",
     "CliError",
@@ -50,6 +57,7 @@ __all__ = [
     "InvalidDomainError",
     "InvalidInstanceError",
     "Leg",
+    "MemoryBudgetError",
     "OutputError",
     "PlannedRun",
     "PlannerChoice",
@@ -70,6 +78,7 @@ __all__ = [
     "ScheduleError",
     "SimulationError",
     "SimulationSettings",
+    "StudyError",
     "SwarmsimError",
     "UnreachableError",
     "__version__",
@@ -84,5 +93,15 @@ __all__ = [
     "run_scenario",
     "save_scenario",
     "simulate",
+    "sweep",
     "verify",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    # sweep needs Dask and pandas: import them on first use, not with swarmsim.
+    if name == "sweep":
+        from swarmsim.study import sweep
+
+        return sweep
+    raise AttributeError(f"module 'swarmsim' has no attribute {name!r}")

@@ -606,6 +606,16 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+def _register_sweep() -> None:
+    # The sweep subcommand lives with the study package (which alone imports Dask, lazily).
+    from swarmsim.study import cli as study_cli
+
+    command("sweep", study_cli.HELP, study_cli.add_arguments)(study_cli.handle)
+
+
+_register_sweep()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="swarmsim",

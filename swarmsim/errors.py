@@ -21,7 +21,8 @@ The tree::
     ├── RenderError               a size, frame rate, extension or undrawable value (render)
     ├── OutputError               an output path that cannot be written (io, render)
     ├── MemoryBudgetError         work that would need more memory than the budget (memory)
-    └── CliError                  a malformed command-line argument (cli)
+    ├── CliError                  a malformed command-line argument (cli)
+    └── StudyError                a study file or sweep folder: "<file>: <field>: <what>" (study)
 
 Every class except :class:`SwarmsimError` itself also derives from :class:`ValueError`.
 The modules named above re-export the classes they raise, so that
@@ -44,6 +45,7 @@ __all__ = [
     "ScenarioError",
     "ScheduleError",
     "SimulationError",
+    "StudyError",
     "SwarmsimError",
     "UnreachableError",
 ]
@@ -135,3 +137,25 @@ class MemoryBudgetError(SwarmsimError, ValueError):
 
 class CliError(SwarmsimError, ValueError):
     """A command-line argument is malformed."""
+
+
+class StudyError(SwarmsimError, ValueError):
+    """A study file is malformed, or a sweep cannot run as asked (bad output folder...).
+
+    The message has the form ``"<file>: <field>: <what is wrong>"``, like
+    :class:`ScenarioError`.
+
+    Attributes
+    ----------
+    path : str or None
+        The study file or output folder, when known.
+    field : str or None
+        The dotted field name (``"study.planners.cfa.spanner"``), when known.
+    """
+
+    def __init__(self, what: str, *, path: str | None = None, field: str | None = None) -> None:
+        parts = [p for p in (path, field) if p]
+        super().__init__(": ".join([*parts, what]))
+        self.path = path
+        self.field = field
+        self.what = what
