@@ -6,30 +6,30 @@ region's boundary and of *windows*: segments on a ray from ``p`` through a refle
 ``v`` that the ray only grazes, from ``v`` out to the first point where the ray leaves the
 region.
 
-The *geodesic visibility distance* from a waker ``a`` to a sleeper ``b`` (DESIGN.md, section
-1) is the length of a shortest path in the free space ``F`` (the domain ``P`` eroded by the
-robot radius) from ``a`` to the set ``X`` of legal positions that see ``b``: with a sight
-range ``R``, ``X = {q in F : segment q b lies in P, |q - b| <= R}`` (``R`` infinite: the
-paper's VFTP, ``X = Vis_P(b) ∩ F``).  Sight is a line of sight between centres blocked by
-the walls of ``P`` only, not by robots and not by the clearance a disc needs: the segment
-``q b`` must lie in ``P``, not in ``F`` (the same test as the sight trigger of the
-simulation and :func:`swarmsim.schedule.verify`).  ``gvd_R`` is 0 exactly when ``a`` is in
-``X``.  Otherwise a shortest path to ``X`` is a shortest path from ``a`` to a last bend
-``u`` (``a`` itself or a reflex vertex of ``F``) followed by a straight leg from ``u`` to
-the nearest point of ``X`` that ``u`` sees within ``F``.  A segment of ``F`` enters ``X``
-through its boundary inside ``F``: a *window piece* (a window of ``Vis_P(b)`` clipped by the
-disc and by ``F``) or an *arc* (a part of the circle of radius ``R`` about ``b`` inside
-``Vis_P(b)`` and ``F``; its ends are where the circle crosses a window or an edge of ``P``
-or ``F``).  On a window piece the nearest point is the foot of the perpendicular from ``u``
-or an end; on an arc it is the radial point ``b + R (u - b) / |u - b|`` (the circle point
-nearest ``u``) when that lies on the arc, else an end, the distance along the circle from
-the radial point being monotone.  The nearest point ``u`` *sees* may instead be an end of
-the visible part of a piece or arc, cut off by an occluding reflex vertex ``v`` on the leg;
-then the same path, bent at ``v`` instead, is found with ``u := v``.  So the minimum over
-``u`` of ``d_F(a, u) + |u c|``, over the candidates ``c`` (perpendicular feet, radial
-points, and the ends of every piece and arc) that ``u`` sees, is exact; no point is
-sampled.  A bend ``u`` other than ``a`` only needs legs tangent at ``u`` (a shortest path
-wraps around the vertices it bends at), which prunes most candidates.
+The *geodesic visibility distance* from a waker ``a`` to a sleeper ``b``
+(docs/architecture.md, section 1) is the length of a shortest path in the free space ``F``
+(the domain ``P`` eroded by the robot radius) from ``a`` to the set ``X`` of legal positions
+that see ``b``: with a sight range ``R``, ``X = {q in F : segment q b lies in P, |q - b| <=
+R}`` (``R`` infinite: the paper's VFTP, ``X = Vis_P(b) ∩ F``). Sight is a line of sight
+between centres blocked by the walls of ``P`` only, not by robots and not by the clearance a
+disc needs: the segment ``q b`` must lie in ``P``, not in ``F`` (the same test as the sight
+trigger of the simulation and :func:`swarmsim.schedule.verify`). ``gvd_R`` is 0 exactly when
+``a`` is in ``X``. Otherwise a shortest path to ``X`` is a shortest path from ``a`` to a
+last bend ``u`` (``a`` itself or a reflex vertex of ``F``) followed by a straight leg from
+``u`` to the nearest point of ``X`` that ``u`` sees within ``F``. A segment of ``F`` enters
+``X`` through its boundary inside ``F``: a *window piece* (a window of ``Vis_P(b)`` clipped
+by the disc and by ``F``) or an *arc* (a part of the circle of radius ``R`` about ``b``
+inside ``Vis_P(b)`` and ``F``; its ends are where the circle crosses a window or an edge of
+``P`` or ``F``). On a window piece the nearest point is the foot of the perpendicular from
+``u`` or an end; on an arc it is the radial point ``b + R (u - b) / |u - b|`` (the circle
+point nearest ``u``) when that lies on the arc, else an end, the distance along the circle
+from the radial point being monotone. The nearest point ``u`` *sees* may instead be an end
+of the visible part of a piece or arc, cut off by an occluding reflex vertex ``v`` on the
+leg; then the same path, bent at ``v`` instead, is found with ``u := v``. So the minimum
+over ``u`` of ``d_F(a, u) + |u c|``, over the candidates ``c`` (perpendicular feet, radial
+points, and the ends of every piece and arc) that ``u`` sees, is exact; no point is sampled.
+A bend ``u`` other than ``a`` only needs legs tangent at ``u`` (a shortest path wraps around
+the vertices it bends at), which prunes most candidates.
 
 Numerics: which vertices a point sees, which rays graze, their order and where they leave
 the region are decided by exact predicates (a floating-point filter, then rational

@@ -60,8 +60,9 @@ def sweep(
     Returns
     -------
     pandas.DataFrame
-        The columns of DESIGN.md section 4 (``key, scenario, seed, planner, options``, the
-        grid parameters, ``n_robots, makespan, ..., status, message``), in grid order.
+        The columns of docs/architecture.md section 4 (``key, scenario, seed, planner,
+        options``, the grid parameters, ``n_robots, makespan, ..., status, message``), in
+        grid order.
 
     Raises
     ------

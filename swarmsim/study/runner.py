@@ -370,7 +370,7 @@ def run_study(
     Returns
     -------
     pandas.DataFrame
-        One row per run of the study, in grid order (see DESIGN.md section 4);
+        One row per run of the study, in grid order (see docs/architecture.md, section 4);
         ``attrs["sweep"]`` says how many runs the study has (``runs``), how many had a
         row before (``done_before``) and how many this call set out to run (``to_run``).
 

@@ -1,6 +1,6 @@
 """Study files: a grid of runs, validated with field names, expanded lazily into run specs.
 
-A study file (DESIGN.md section 4) is TOML with one ``[study]`` table::
+A study file (docs/architecture.md, section 4) is TOML with one ``[study]`` table::
 
     [study]
     name = "scaling"
