@@ -106,6 +106,34 @@ count = 12
         )
 
 
+def test_sight_range_is_a_grid_parameter(tmp_path: Path, tiny: Path) -> None:
+    st = _study(
+        f"""
+[study]
+seeds = 1
+metric = "visibility"
+[[study.scenarios]]
+file = "{tiny.name}"
+sight_range = [1.5, 4.0, 100.0]
+[study.planners.greedy]
+""",
+        tmp_path,
+    )
+    runs = list(st.runs())
+    assert len(runs) == 3
+    for spec, reach in zip(runs, (1.5, 4.0, 100.0), strict=True):
+        assert build_scenario(spec, st.texts()[spec.source]).instance.sight_range == reach
+        row = execute(spec, st.texts()[spec.source])
+        assert row["status"] == "ok", row["message"]
+        # The scenario file with the range written in by hand, planned by the CLI.
+        edited = tmp_path / f"tiny{reach}.toml"
+        edited.write_text(TINY + f"sight_range = {reach}\n")
+        argv = ["--metric", "visibility"]
+        out = tmp_path / "plan.json"
+        assert main(["plan", str(edited), "--planner", "greedy", *argv, "--json", str(out)]) == 0
+        assert row["makespan"] == json.loads(out.read_text())["makespan"]
+
+
 def test_cache_changes_nothing_but_time(tmp_path: Path) -> None:
     st = _study(
         """

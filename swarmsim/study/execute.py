@@ -28,7 +28,7 @@ from swarmsim.instance import Instance
 from swarmsim.scenario import Scenario, loads_scenario
 from swarmsim.schedule import Schedule
 from swarmsim.study.domains import DOMAIN_KINDS
-from swarmsim.study.spec import RunSpec, canonical_json
+from swarmsim.study.spec import ROBOT_KEYS, RunSpec, canonical_json
 from swarmsim.study.toml_text import dumps
 
 __all__ = [
@@ -71,7 +71,6 @@ SIMULATE_COLUMNS = (
     "late_p95",
     "late_max",
 )
-_ROBOT_KEYS = ("count", "placement", "radius", "speed", "awake", "clusters", "spacing")
 _MAX_MESSAGE = 500
 
 
@@ -219,7 +218,7 @@ def scenario_data(spec: RunSpec, text: str | None, cache: RunCache | None = None
             raise SwarmsimError(f"{spec.scenario}: the scenario file's text was not sent")
         data = cache.file_data(spec.source, text) if cache else tomllib.loads(text)
     robots = data.setdefault("robots", {})
-    for key in _ROBOT_KEYS:
+    for key in ROBOT_KEYS:
         if key in block:
             robots[key] = block[key]
     if "count" in robots:

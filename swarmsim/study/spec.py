@@ -65,8 +65,17 @@ __all__ = [
 ]
 
 _STUDY_KEYS = ("name", "seeds", "time_limit", "metric", "scenarios", "planners", "simulate")
-_ROBOT_KEYS = ("count", "placement", "radius", "speed", "awake", "clusters", "spacing")
-_BLOCK_KEYS = ("file", "kind", "name", *_ROBOT_KEYS)
+ROBOT_KEYS = (
+    "count",
+    "placement",
+    "radius",
+    "speed",
+    "awake",
+    "clusters",
+    "spacing",
+    "sight_range",
+)
+_BLOCK_KEYS = ("file", "kind", "name", *ROBOT_KEYS)
 _PLACEMENTS = ("uniform", "grid", "clusters")
 _METRICS = ("geodesic", "visibility")
 _TRIGGERS = ("contact", "sight")
@@ -652,7 +661,7 @@ class _Parser:
             return self.choice(value, _PLACEMENTS, field)
         if key in ("radius", "spacing"):
             return self.number(value, field)
-        if key in ("speed", "side"):
+        if key in ("speed", "side", "sight_range"):
             return self.number(value, field, positive=True)
         if key == "awake":
             if isinstance(value, int) and not isinstance(value, bool):
