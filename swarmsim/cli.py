@@ -648,9 +648,10 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-class _Interrupted(BaseException):
+class _Interrupted(KeyboardInterrupt):
     """SIGINT or SIGTERM arrived: unwinds the command like Ctrl-C does, so that every
-    ``finally`` removes its temporary files and ends its encoder."""
+    ``finally`` removes its temporary files and ends its encoder (and code that saves
+    what it has on Ctrl-C, such as a sweep, does so on SIGTERM too)."""
 
     def __init__(self, signum: int) -> None:
         super().__init__(signum)

@@ -26,6 +26,13 @@ def readme_commands() -> list[str]:
     return lines
 
 
+# `swarmsim sweep` runs whole studies (the shipped scaling study plans up to 3,000 robots a
+# run, for half an hour on two cores), too long for a test run: its command lines are
+# checked to parse and to name study files that load; tests/test_study_sweep.py runs the
+# command itself, on real Dask, with small studies.
+_LONG = ("swarmsim sweep ",)
+
+
 def test_the_readme_shows_the_commands_this_test_runs() -> None:
     cmds = readme_commands()
     assert len(cmds) >= 10
@@ -36,7 +43,24 @@ def test_the_readme_shows_the_commands_this_test_runs() -> None:
 def _argv(cmd: str) -> list[str]:
     argv = shlex.split(cmd)[1:]
     # Inputs of the repository by absolute path; outputs land in the test's folder.
-    return [str(ROOT / a) if a.startswith(("scenarios/", "benchmarks/")) else a for a in argv]
+    return [
+        str(ROOT / a) if a.startswith(("scenarios/", "benchmarks/", "studies/")) else a
+        for a in argv
+    ]
+
+
+def test_the_readme_sweep_commands_parse_and_their_studies_load() -> None:
+    from swarmsim.cli import build_parser
+    from swarmsim.study import load_study
+
+    sweeps = [c for c in readme_commands() if c.startswith(_LONG)]
+    assert sweeps
+    for cmd in sweeps:
+        argv = _argv(cmd)
+        build_parser().parse_args(argv)  # exits 2 on a usage mistake
+        studies = [a for a in argv if a.endswith(".toml")]
+        for study in studies:
+            assert len(list(load_study(study).runs())) > 0
 
 
 def test_every_readme_command_exits_0(
@@ -45,6 +69,8 @@ def test_every_readme_command_exits_0(
     monkeypatch.chdir(tmp_path)
     failed = []
     for cmd in readme_commands():
+        if cmd.startswith(_LONG):
+            continue
         code = main(_argv(cmd))
         err = capsys.readouterr().err
         if code != 0:

@@ -614,10 +614,28 @@ def test_resting_robots_leave_the_run_unchanged(name: str, planner: str, ghost: 
     sched = _plan(name, planner, "geodesic")
     (ref, ref_world), (rec, world) = _with_and_without_rest(inst, sched, ghost=ghost)
     assert ref_world.rested == 0 and world.rested > 0  # type: ignore[attr-defined]
-    # The same run: every frame and the report, to the last bit.
     np.testing.assert_array_equal(rec.times, ref.times)
-    np.testing.assert_array_equal(rec.positions, ref.positions)
-    assert json.dumps(rec.report()) == json.dumps(ref.report())
+    if ghost:
+        # The same run: every frame and the report, to the last bit.
+        np.testing.assert_array_equal(rec.positions, ref.positions)
+        assert json.dumps(rec.report()) == json.dumps(ref.report())
+        return
+    # Physical mode: resting robots are static shapes, so pymunk visits the contacts of
+    # the others in another order and the solver's sums round differently (a few ulps,
+    # carried along by the contacts). The same run up to that rounding: the same wakers,
+    # the same outcome, wake times within 1e-9 of the makespan, frames within 1e-4 r.
+    a, b = ref.report(), rec.report()
+    assert [r["executed_by"] for r in a["robots"]] == [r["executed_by"] for r in b["robots"]]
+    for key in ("never_woken", "stuck", "wall_penetrations", "opportunistic_wakes"):
+        assert a[key] == b[key], key
+    ms = a["executed_makespan"]
+    assert ms is not None and b["executed_makespan"] == pytest.approx(ms, rel=1e-9)
+    np.testing.assert_allclose(
+        [r["executed"] for r in b["robots"]], [r["executed"] for r in a["robots"]], atol=1e-9 * ms
+    )
+    r = rec.settings.radius
+    assert r is not None and r > 0
+    np.testing.assert_allclose(rec.positions, ref.positions, rtol=0, atol=1e-4 * r)
 
 
 def _plough() -> tuple[swarmsim.Instance, Schedule]:

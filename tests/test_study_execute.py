@@ -225,7 +225,9 @@ max_sleepers = 3
         assert row["status"] == "error"
         assert row["verified"] is False and math.isnan(row["makespan"])
         assert "\n" not in row["message"]
-        assert row["message"].startswith(f"scenario: {tiny.name}: robots.count: cannot place")
+        assert row["message"].startswith(
+            f"scenario: {tiny.name}: robots.count: 500 robots at least 3 apart cannot fit"
+        )
     st2 = _study(
         f"""
 [study]

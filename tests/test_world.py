@@ -19,7 +19,7 @@ import pymunk.batch
 import pytest
 
 import swarmsim
-from swarmsim.simulation.world import ASLEEP, AWAKE, WALL, World
+from swarmsim.simulation.world import ASLEEP, AWAKE, OVERLAP_RESOLVED_PER_STEP, WALL, World
 
 R = 0.4
 DT = 0.05
@@ -33,6 +33,8 @@ class _KinematicWorld:
         space = pymunk.Space()
         space.damping = 1.0
         space.collision_slop = 0.005 * R
+        # As World: 10% of an overlap resolved per step.
+        space.collision_bias = (1.0 - OVERLAP_RESOLVED_PER_STEP) ** (1.0 / DT)
         self.space = space
         self.wall_of: dict[pymunk.Shape, int] = {}
         wall_filter = pymunk.ShapeFilter(categories=0b01)

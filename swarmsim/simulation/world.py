@@ -61,7 +61,7 @@ from numpy.typing import NDArray
 from swarmsim.geometry.domain import Domain
 from swarmsim.simulation import kernels
 
-__all__ = ["World"]
+__all__ = ["OVERLAP_RESOLVED_PER_STEP", "World"]
 
 log = logging.getLogger(__name__)
 
@@ -69,7 +69,8 @@ AWAKE, ASLEEP, WALL = 1, 2, 3
 _WALL_CAT = 0b01
 _ROBOT_CAT = 0b10
 _GHOST_GROUP = 1
-_OVERLAP_RESOLVED_PER_STEP = 0.1
+#: Fraction of a disc-disc (or disc-wall) overlap pymunk resolves per step, whatever dt is.
+OVERLAP_RESOLVED_PER_STEP = 0.1
 _ALL = pymunk.ShapeFilter.ALL_MASKS()
 _POS_VEL = pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.VELOCITY
 _FORCE = pymunk.batch.BodyFields.FORCE
@@ -158,7 +159,7 @@ class World:
         # per *step*, whatever dt is.  pymunk's default (10% per 1/60 s) resolves most of
         # an overlap in one step at large dt, and the disc pushed apart that fast is driven
         # into the wall behind it; per step, the physics is also the same at every scale.
-        space.collision_bias = (1.0 - _OVERLAP_RESOLVED_PER_STEP) ** (1.0 / self.dt)
+        space.collision_bias = (1.0 - OVERLAP_RESOLVED_PER_STEP) ** (1.0 / self.dt)
         self.space = space
         self._add_walls(domain)
         self._listen()

@@ -93,7 +93,7 @@ def handle(args: argparse.Namespace) -> int:
         )
     except SweepInterrupted as exc:
         print(f"swarmsim: {exc}; run the same command again to resume", file=sys.stderr)
-        return 130
+        return 128 + exc.signum
     if not args.quiet:
         counts = table["status"].value_counts()
         parts = ", ".join(f"{int(counts.get(s, 0))} {s}" for s in ("ok", "error", "timeout"))

@@ -91,9 +91,10 @@ class SweepInterrupted(KeyboardInterrupt):
         The output folder.
     """
 
-    def __init__(self, saved: int, total: int, out: str) -> None:
+    def __init__(self, saved: int, total: int, out: str, signum: int = signal.SIGINT) -> None:
         super().__init__(f"interrupted: {saved} of {total} runs saved in {out}")
         self.saved, self.total, self.out = saved, total, out
+        self.signum = int(signum)
 
 
 class RunCachePlugin(WorkerPlugin):
@@ -415,21 +416,21 @@ def _run(
         todo = [r for r in runs if r.key not in done]
         store.write_meta(study, runs)
         log.info("%s: %d runs, %d to run", study.name, len(runs), len(todo))
-        interrupted = False
+        interrupted: int | None = None  # the signal, when one ended the sweep
         dropped = 0
         bar = _progress_bar(len(runs), len(done), study.name, progress)
         try:
             if todo:
                 with _connect(client, scheduler, workers) as c:
                     dropped = _collect(c, todo, study.texts(), store, cache, bar)
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt as exc:  # Ctrl-C, or the command line's SIGTERM
+            interrupted = int(getattr(exc, "signum", signal.SIGINT))
         finally:
             bar.close()
         table = store.compact(runs, simulate)
     table.attrs["sweep"] = {"runs": len(runs), "done_before": len(done), "to_run": len(todo)}
-    if interrupted:
-        raise SweepInterrupted(len(table), len(runs), str(out))
+    if interrupted is not None:
+        raise SweepInterrupted(len(table), len(runs), str(out), interrupted)
     if dropped:
         raise StudyError(
             f"the Dask cluster dropped {dropped} runs unrun (did the scheduler go away?); "
