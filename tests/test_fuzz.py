@@ -31,7 +31,7 @@ import swarmsim
 from swarmsim.cli import main
 from swarmsim.planners.registry import PLANNERS, planner_names
 from swarmsim.scenario import loads_scenario
-from swarmsim.scenario.writing import _emit_table
+from swarmsim.scenario.toml_text import dumps
 from swarmsim.simulation import simulate
 
 FUZZ = settings(
@@ -47,13 +47,6 @@ TINY = {
     "robots": {"positions": [[0.5, 0.5], [3.5, 2.5], [3.5, 0.5]], "radius": 0.1},
 }
 PRECIOUS = b"an output file that was here before\n"
-
-
-def _toml(tree: dict[str, Any]) -> str:
-    lines: list[str] = []
-    for key, table in tree.items():
-        _emit_table(lines, [key], table)
-    return "\n".join(lines) + "\n"
 
 
 @contextlib.contextmanager
@@ -154,7 +147,7 @@ def scenario_trees(draw: st.DrawFn) -> dict[str, Any]:
 @given(scenario_trees())
 def test_random_scenario_trees(tree: dict[str, Any]) -> None:
     try:
-        text = _toml(tree)
+        text = dumps(tree)
     except swarmsim.ScenarioError:
         assume(False)  # a value TOML cannot hold (the writer refuses it)
     with _folder() as d:
@@ -216,7 +209,7 @@ def test_random_option_values(pair: tuple[str, str, str]) -> None:
     assume(not _too_slow(method, key, text))
     with _folder() as d:
         sc = d / "in.toml"
-        sc.write_text(_toml(TINY))
+        sc.write_text(dumps(TINY))
         out = d / "out"
         out.mkdir()
         existing = out / "plan.json"
@@ -232,7 +225,7 @@ def test_random_option_values(pair: tuple[str, str, str]) -> None:
 
 @pytest.fixture(scope="module")
 def recording_arrays(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
-    sc = loads_scenario(_toml(TINY))
+    sc = loads_scenario(dumps(TINY))
     inst = sc.instance
     rec = simulate(inst, swarmsim.plan(inst, "greedy"), ghost=True, frame_rate=2.0)
     path = tmp_path_factory.mktemp("rec") / "good.npz"

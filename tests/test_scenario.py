@@ -27,6 +27,7 @@ from swarmsim.scenario import (
     save_scenario,
     scenario_to_toml,
 )
+from swarmsim.scenario.toml_text import dumps
 
 SCENARIOS = sorted((Path(__file__).resolve().parent.parent / "scenarios").glob("*.toml"))
 
@@ -282,6 +283,25 @@ def test_to_toml_rejects_values_toml_cannot_hold() -> None:
     sc = Scenario(loads_scenario(MINIMAL).instance, planner={"x": None})
     with pytest.raises(ScenarioError, match=r"planner\.x"):
         scenario_to_toml(sc)
+
+
+def test_dumps_reads_back_equal_with_root_keys_and_deep_tables() -> None:
+    data = {
+        "top": 1,
+        "text": 'cr\r lf\n quote " nul \x00',
+        "a": {"x": -0.0, "y": [1e-310, math.inf, -math.inf], "b": {"c": {"d": "deep"}}},
+        "only": {"sub": {"k": True}},
+        "empty": {},
+        "odd key": {"inline": [{"p": 1}, {"q": [2, 3]}]},
+    }
+    text = dumps(data)
+    assert tomllib.loads(text) == data
+    assert math.copysign(1.0, tomllib.loads(text)["a"]["x"]) == -1.0
+
+
+def test_dumps_refuses_none_naming_the_field() -> None:
+    with pytest.raises(ScenarioError, match=r"^a\.b\[1\]: cannot write a value of type NoneType"):
+        dumps({"a": {"b": [1, None]}})
 
 
 finite = st.floats(min_value=0.0, max_value=10.0, allow_nan=False, allow_infinity=False)

@@ -6,10 +6,7 @@ read back gives a bit-identical instance.
 
 from __future__ import annotations
 
-import datetime as dt
 import os
-import re
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -19,79 +16,13 @@ from numpy.typing import NDArray
 from swarmsim.errors import ScenarioError
 from swarmsim.io import OutputError, open_output
 from swarmsim.scenario.model import SETTINGS_TABLES, Scenario
+from swarmsim.scenario.toml_text import emit_table, toml_float
 
 __all__ = ["save_scenario", "scenario_to_toml"]
 
-_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
-_ESCAPES = {
-    '"': '\\"',
-    "\\": "\\\\",
-    "\b": "\\b",
-    "\t": "\\t",
-    "\n": "\\n",
-    "\f": "\\f",
-    "\r": "\\r",
-}
-
-
-def _toml_string(text: str) -> str:
-    out = []
-    for ch in text:
-        if ch in _ESCAPES:
-            out.append(_ESCAPES[ch])
-        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
-            out.append(f"\\u{ord(ch):04x}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'
-
-
-def _toml_key(key: str) -> str:
-    return key if _BARE_KEY.fullmatch(key) else _toml_string(key)
-
-
-def _toml_float(x: float) -> str:
-    # repr is the shortest text that parses back to the same double; inf and nan are
-    # spelt the same in TOML.
-    return repr(float(x))
-
-
-def _toml_value(value: Any, name: str) -> str:
-    if isinstance(value, (bool, np.bool_)):
-        return "true" if value else "false"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        return _toml_float(float(value))
-    if isinstance(value, str):
-        return _toml_string(value)
-    if isinstance(value, (dt.datetime, dt.date, dt.time)):
-        return value.isoformat()
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    if isinstance(value, (list, tuple)):
-        items = [_toml_value(v, f"{name}[{i}]") for i, v in enumerate(value)]
-        return "[" + ", ".join(items) + "]"
-    if isinstance(value, Mapping):
-        items = [f"{_toml_key(str(k))} = {_toml_value(v, f'{name}.{k}')}" for k, v in value.items()]
-        return "{" + ", ".join(items) + "}"
-    raise ScenarioError(f"cannot write a value of type {type(value).__name__} to TOML", field=name)
-
-
-def _emit_table(lines: list[str], keys: list[str], table: Mapping[str, Any]) -> None:
-    """Append ``[a.b]`` and its key/value lines, then its sub-tables as ``[a.b.c]``."""
-    name = ".".join(keys)
-    plain = [(k, v) for k, v in table.items() if not isinstance(v, Mapping)]
-    nested = [(k, v) for k, v in table.items() if isinstance(v, Mapping)]
-    if plain or not nested:
-        lines += ["", "[" + ".".join(map(_toml_key, keys)) + "]"]
-        lines += [f"{_toml_key(k)} = {_toml_value(v, f'{name}.{k}')}" for k, v in plain]
-    for k, v in nested:
-        _emit_table(lines, [*keys, k], v)
-
 
 def _point_items(points: NDArray[np.float64]) -> list[str]:
-    return [f"[{_toml_float(x)}, {_toml_float(y)}]" for x, y in points.tolist()]
+    return [f"[{toml_float(x)}, {toml_float(y)}]" for x, y in points.tolist()]
 
 
 def _point_list(points: NDArray[np.float64]) -> str:
@@ -128,7 +59,7 @@ def scenario_to_toml(scenario: Scenario) -> str:
     meta: dict[str, Any] = {"name": scenario.name}
     if scenario.description:
         meta["description"] = scenario.description
-    _emit_table(lines, ["scenario"], meta)
+    emit_table(lines, ["scenario"], meta)
     # One vertex (or robot) per line for the long lists, one line per hole.
     lines += [
         "",
@@ -139,14 +70,14 @@ def scenario_to_toml(scenario: Scenario) -> str:
         "[robots]",
         "positions = " + _multiline(_point_items(inst.positions)),
         f"awake = [{', '.join(map(str, inst.awake))}]",
-        f"radius = {_toml_float(inst.radius)}",
-        f"speed = {_toml_float(inst.speed)}",
-        *([] if inst.sight_range is None else [f"sight_range = {_toml_float(inst.sight_range)}"]),
+        f"radius = {toml_float(inst.radius)}",
+        f"speed = {toml_float(inst.speed)}",
+        *([] if inst.sight_range is None else [f"sight_range = {toml_float(inst.sight_range)}"]),
     ]
     for key in SETTINGS_TABLES:
         table = getattr(scenario, key)
         if table:
-            _emit_table(lines, [key], table)
+            emit_table(lines, [key], table)
     return "\n".join(lines) + "\n"
 
 

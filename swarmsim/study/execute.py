@@ -26,10 +26,10 @@ from swarmsim.errors import ScheduleError, SwarmsimError
 from swarmsim.geometry.domain import Domain
 from swarmsim.instance import Instance
 from swarmsim.scenario import Scenario, loads_scenario
+from swarmsim.scenario.toml_text import dumps
 from swarmsim.schedule import Schedule
 from swarmsim.study.domains import DOMAIN_KINDS
 from swarmsim.study.spec import RunSpec, canonical_json
-from swarmsim.study.toml_text import dumps
 
 __all__ = [
     "RESULT_COLUMNS",
