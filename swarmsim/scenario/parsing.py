@@ -29,6 +29,7 @@ from swarmsim.errors import (
     ScenarioError,
     UnreachableError,
 )
+from swarmsim.field_messages import is_number, show_value, unknown_key
 from swarmsim.geometry.domain import Domain
 from swarmsim.instance import Instance
 from swarmsim.scenario.model import DEFAULT_NAME, SETTINGS_TABLES, Scenario
@@ -146,36 +147,20 @@ def _scenario_from_dict(data: dict[str, Any], path: str | None) -> Scenario:
 # -- type checks with field names -------------------------------------------------------
 
 
-def _show(value: Any) -> str:
-    """A value as the user wrote it, shortened for an error message."""
-    if isinstance(value, bool):
-        text = "true" if value else "false"
-    elif isinstance(value, dict):
-        text = "a table"
-    elif isinstance(value, list):
-        text = "[" + ", ".join(map(_show, value)) + "]"
-    else:
-        text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _is_number(value: Any) -> bool:
-    # TOML booleans are Python bools, which are ints: they are not numbers here.
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
 def _number(value: Any, path: str | None, name: str) -> float:
-    if not _is_number(value):
-        raise ScenarioError(f"expected a number, got {_show(value)}", path=path, field=name)
+    if not is_number(value):
+        raise ScenarioError(f"expected a number, got {show_value(value)}", path=path, field=name)
     x = float(value)
     if not math.isfinite(x):
-        raise ScenarioError(f"expected a finite number, got {_show(value)}", path=path, field=name)
+        raise ScenarioError(
+            f"expected a finite number, got {show_value(value)}", path=path, field=name
+        )
     return x
 
 
 def _integer(value: Any, path: str | None, name: str, minimum: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ScenarioError(f"expected an integer, got {_show(value)}", path=path, field=name)
+        raise ScenarioError(f"expected an integer, got {show_value(value)}", path=path, field=name)
     if minimum is not None and value < minimum:
         raise ScenarioError(f"must be >= {minimum}, got {value}", path=path, field=name)
     return value
@@ -183,17 +168,17 @@ def _integer(value: Any, path: str | None, name: str, minimum: int | None = None
 
 def _string(value: Any, path: str | None, name: str) -> str:
     if not isinstance(value, str):
-        raise ScenarioError(f"expected a string, got {_show(value)}", path=path, field=name)
+        raise ScenarioError(f"expected a string, got {show_value(value)}", path=path, field=name)
     return value
 
 
 def _point(value: Any, path: str | None, name: str) -> tuple[float, float]:
-    if not isinstance(value, list) or len(value) != 2 or not all(map(_is_number, value)):
-        raise ScenarioError(f"expected [x, y], got {_show(value)}", path=path, field=name)
+    if not isinstance(value, list) or len(value) != 2 or not all(map(is_number, value)):
+        raise ScenarioError(f"expected [x, y], got {show_value(value)}", path=path, field=name)
     x, y = float(value[0]), float(value[1])
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ScenarioError(
-            f"coordinates must be finite, got {_show(value)}", path=path, field=name
+            f"coordinates must be finite, got {show_value(value)}", path=path, field=name
         )
     return x, y
 
@@ -201,16 +186,9 @@ def _point(value: Any, path: str | None, name: str) -> tuple[float, float]:
 def _points(value: Any, path: str | None, name: str) -> list[tuple[float, float]]:
     if not isinstance(value, list):
         raise ScenarioError(
-            f"expected a list of [x, y] points, got {_show(value)}", path=path, field=name
+            f"expected a list of [x, y] points, got {show_value(value)}", path=path, field=name
         )
     return [_point(p, path, f"{name}[{i}]") for i, p in enumerate(value)]
-
-
-def _unknown_key(key: str, valid: tuple[str, ...], path: str | None, name: str) -> ScenarioError:
-    close = difflib.get_close_matches(key, valid, n=1)
-    if close:
-        return ScenarioError(f"unknown key; did you mean {close[0]!r}?", path=path, field=name)
-    return ScenarioError(f"unknown key; valid keys are {', '.join(valid)}", path=path, field=name)
 
 
 def _check_keys(
@@ -218,7 +196,7 @@ def _check_keys(
 ) -> None:
     for key in table:
         if key not in valid:
-            raise _unknown_key(key, valid, path, f"{prefix}.{key}")
+            raise ScenarioError(unknown_key(key, valid), path=path, field=f"{prefix}.{key}")
 
 
 def _check_top_level(data: dict[str, Any], path: str | None) -> None:
@@ -226,7 +204,7 @@ def _check_top_level(data: dict[str, Any], path: str | None) -> None:
         if key in _TABLES:
             if not isinstance(value, dict):
                 raise ScenarioError(
-                    f"expected a table [{key}], got {_show(value)}", path=path, field=key
+                    f"expected a table [{key}], got {show_value(value)}", path=path, field=key
                 )
             continue
         kind = "table" if isinstance(value, dict) else "top-level key"
@@ -280,7 +258,9 @@ def _parse_domain(table: dict[str, Any], path: str | None) -> Domain:
     holes_value = table.get("holes", [])
     if not isinstance(holes_value, list):
         raise ScenarioError(
-            f"expected a list of rings, got {_show(holes_value)}", path=path, field="domain.holes"
+            f"expected a list of rings, got {show_value(holes_value)}",
+            path=path,
+            field="domain.holes",
         )
     holes = [_points(h, path, f"domain.holes[{k}]") for k, h in enumerate(holes_value)]
     try:
@@ -318,12 +298,12 @@ def _parse_robots(table: dict[str, Any], path: str | None) -> _RobotSpec:
     radius = _number(table.get("radius", 0.0), path, "robots.radius")
     if radius < 0:
         raise ScenarioError(
-            f"must be >= 0, got {_show(table['radius'])}", path=path, field="robots.radius"
+            f"must be >= 0, got {show_value(table['radius'])}", path=path, field="robots.radius"
         )
     speed = _number(table.get("speed", 1.0), path, "robots.speed")
     if speed <= 0:
         raise ScenarioError(
-            f"must be > 0, got {_show(table['speed'])}", path=path, field="robots.speed"
+            f"must be > 0, got {show_value(table['speed'])}", path=path, field="robots.speed"
         )
     sight_range = None
     if "sight_range" in table:
@@ -331,7 +311,7 @@ def _parse_robots(table: dict[str, Any], path: str | None) -> _RobotSpec:
         if sight_range <= 0:
             raise ScenarioError(
                 "must be > 0 (leave it out for unlimited sight), "
-                f"got {_show(table['sight_range'])}",
+                f"got {show_value(table['sight_range'])}",
                 path=path,
                 field="robots.sight_range",
             )
@@ -349,7 +329,9 @@ def _parse_awake(value: Any, path: str | None) -> tuple[int, ...]:
         value = [value]
     if not isinstance(value, list):
         raise ScenarioError(
-            f"expected a list of robot indices, got {_show(value)}", path=path, field="robots.awake"
+            f"expected a list of robot indices, got {show_value(value)}",
+            path=path,
+            field="robots.awake",
         )
     return tuple(_integer(a, path, f"robots.awake[{i}]") for i, a in enumerate(value))
 
@@ -384,7 +366,7 @@ def _parse_generator(table: dict[str, Any], radius: float, path: str | None) -> 
         if spacing < 2 * radius:
             raise ScenarioError(
                 f"must be >= 2 * radius = {2 * radius!r} so that discs do not overlap, "
-                f"got {_show(table['spacing'])}",
+                f"got {show_value(table['spacing'])}",
                 path=path,
                 field="robots.spacing",
             )
@@ -414,7 +396,7 @@ _PAIR_MESSAGE = re.compile(r"^robots (\d+) and (\d+) overlap")
 def _simulation_radius(table: Any) -> float | None:
     """The ``[simulation] radius`` when it is a usable number (``run`` checks it properly)."""
     value: Any = table.get("radius") if isinstance(table, dict) else None
-    if not _is_number(value) or not math.isfinite(value) or value <= 0:
+    if not is_number(value) or not math.isfinite(value) or value <= 0:
         return None
     return float(value)
 

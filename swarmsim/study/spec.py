@@ -52,6 +52,7 @@ from pathlib import Path
 from typing import Any
 
 from swarmsim.errors import StudyError
+from swarmsim.field_messages import is_number, show_value, unknown_key
 from swarmsim.study.domains import DOMAIN_KINDS
 
 __all__ = [
@@ -398,22 +399,6 @@ def loads_study(text: str, *, path: str | None = None) -> Study:
     return _Parser(path).study(data)
 
 
-def _show(value: Any) -> str:
-    if isinstance(value, bool):
-        text = "true" if value else "false"
-    elif isinstance(value, dict):
-        text = "a table"
-    elif isinstance(value, list):
-        text = "[" + ", ".join(map(_show, value)) + "]"
-    else:
-        text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
 class _Parser:
     """Validation of one study file; every method raises StudyError naming the field."""
 
@@ -424,38 +409,35 @@ class _Parser:
         return StudyError(what, path=self.path, field=field)
 
     def unknown(self, key: str, valid: tuple[str, ...] | list[str], field: str) -> StudyError:
-        close = difflib.get_close_matches(key, list(valid), n=1)
-        if close:
-            return self.error(f"unknown key; did you mean {close[0]!r}?", field)
-        return self.error(f"unknown key; valid keys are {', '.join(valid)}", field)
+        return self.error(unknown_key(key, valid), field)
 
     def table(self, value: Any, field: str) -> dict[str, Any]:
         if not isinstance(value, dict):
-            raise self.error(f"expected a table, got {_show(value)}", field)
+            raise self.error(f"expected a table, got {show_value(value)}", field)
         return value
 
     # -- scalar checks; each returns the value or raises --
 
     def integer(self, value: Any, field: str, minimum: int | None = None) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(f"expected an integer, got {_show(value)}", field)
+            raise self.error(f"expected an integer, got {show_value(value)}", field)
         if minimum is not None and value < minimum:
             raise self.error(f"must be >= {minimum}, got {value}", field)
         return value
 
     def number(self, value: Any, field: str, *, positive: bool = False) -> float:
-        if not _is_number(value) or not math.isfinite(float(value)):
-            raise self.error(f"expected a finite number, got {_show(value)}", field)
+        if not is_number(value) or not math.isfinite(float(value)):
+            raise self.error(f"expected a finite number, got {show_value(value)}", field)
         x = float(value)
         if positive and x <= 0:
-            raise self.error(f"must be > 0, got {_show(value)}", field)
+            raise self.error(f"must be > 0, got {show_value(value)}", field)
         if not positive and x < 0:
-            raise self.error(f"must be >= 0, got {_show(value)}", field)
+            raise self.error(f"must be >= 0, got {show_value(value)}", field)
         return x
 
     def choice(self, value: Any, valid: tuple[str, ...], field: str) -> str:
         if not isinstance(value, str):
-            raise self.error(f"expected a string, got {_show(value)}", field)
+            raise self.error(f"expected a string, got {show_value(value)}", field)
         if value not in valid:
             close = difflib.get_close_matches(value, valid, n=1)
             hint = f"did you mean {close[0]!r}?" if close else f"use one of {', '.join(valid)}"
@@ -501,7 +483,7 @@ class _Parser:
         if name is None:
             name = Path(self.path).stem if self.path else "study"
         elif not isinstance(name, str) or not name.strip():
-            raise self.error(f"expected a non-empty string, got {_show(name)}", "study.name")
+            raise self.error(f"expected a non-empty string, got {show_value(name)}", "study.name")
         seeds = self.seeds(table.get("seeds", 1))
         time_limit = None
         if "time_limit" in table:
@@ -550,7 +532,7 @@ class _Parser:
         texts = [canonical_json(v) for v in values]
         for i, t in enumerate(texts):
             if t in texts[:i]:
-                raise self.error(f"value {_show(values[i])} is repeated", field)
+                raise self.error(f"value {show_value(values[i])} is repeated", field)
 
     def seeds(self, value: Any) -> tuple[int, ...]:
         if isinstance(value, list):
@@ -563,7 +545,7 @@ class _Parser:
             return seeds
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(
-                f"expected a count or a list of seeds, got {_show(value)}", "study.seeds"
+                f"expected a count or a list of seeds, got {show_value(value)}", "study.seeds"
             )
         return tuple(range(self.integer(value, "study.seeds", minimum=1)))
 
@@ -606,7 +588,9 @@ class _Parser:
                 fixed[key] = checked[0]
         label = block.get("name")
         if label is not None and (not isinstance(label, str) or not label.strip()):
-            raise self.error(f"expected a non-empty string, got {_show(label)}", f"{prefix}.name")
+            raise self.error(
+                f"expected a non-empty string, got {show_value(label)}", f"{prefix}.name"
+            )
         fixed_items = tuple(sorted(fixed.items()))
         if kind is not None:
             if "count" not in block:
@@ -658,14 +642,16 @@ class _Parser:
             if isinstance(value, int) and not isinstance(value, bool):
                 value = [value]
             if not isinstance(value, list) or not value:
-                raise self.error(f"expected a list of robot indices, got {_show(value)}", field)
+                raise self.error(
+                    f"expected a list of robot indices, got {show_value(value)}", field
+                )
             return [self.integer(a, f"{field}[{j}]", minimum=0) for j, a in enumerate(value)]
         raise AssertionError(key)  # pragma: no cover - keys are checked before
 
     def files(self, pattern: Any, field: str) -> list[tuple[str, str]]:
         """(the path as matched, its text) of every file the pattern matches, sorted."""
         if not isinstance(pattern, str) or not pattern:
-            raise self.error(f"expected a file name or glob, got {_show(pattern)}", field)
+            raise self.error(f"expected a file name or glob, got {show_value(pattern)}", field)
         bases = [Path(self.path).parent] if self.path else []
         bases.append(Path.cwd())
         for base in bases:
