@@ -12,6 +12,7 @@ import shapely
 from numpy.typing import NDArray
 
 from swarmsim import Domain
+from swarmsim.study.domains import convex_ring
 
 __all__ = ["convex_hole_field", "robots_in", "square"]
 
@@ -19,23 +20,6 @@ __all__ = ["convex_hole_field", "robots_in", "square"]
 def square(size: float = 100.0) -> NDArray[np.float64]:
     """The outer ring of the ``size`` x ``size`` square with its corner at the origin."""
     return np.array([[0.0, 0.0], [size, 0.0], [size, size], [0.0, size]])
-
-
-def _convex_ring(
-    rng: np.random.Generator, centre: NDArray[np.float64], radius: float, n_vertices: int
-) -> NDArray[np.float64]:
-    """A strictly convex ``n_vertices``-gon inside the circle of ``radius`` about ``centre``.
-
-    Vertices lie on an ellipse (random aspect and rotation) at jittered, strictly increasing
-    angles, so the polygon is convex and no three vertices are collinear.
-    """
-    step = 2 * math.pi / n_vertices
-    ang = np.arange(n_vertices) * step + rng.uniform(-0.3, 0.3, n_vertices) * step
-    aspect = rng.uniform(0.55, 1.0)
-    pts = np.column_stack([np.cos(ang), aspect * np.sin(ang)]) * radius
-    rot = rng.uniform(0, 2 * math.pi)
-    c, s = math.cos(rot), math.sin(rot)
-    return pts @ np.array([[c, s], [-s, c]]) + centre
 
 
 def convex_hole_field(
@@ -78,7 +62,7 @@ def convex_hole_field(
                 continue
         centres.append(c)
         radii.append(r)
-        holes.append(_convex_ring(rng, c, r, vertices_per_hole))
+        holes.append(convex_ring(rng, c, r, vertices_per_hole))
     return Domain(square(size), holes)
 
 

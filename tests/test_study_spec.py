@@ -15,7 +15,7 @@ import shapely
 from swarmsim import Domain
 from swarmsim.errors import StudyError
 from swarmsim.study import loads_study
-from swarmsim.study.domains import random_holes
+from swarmsim.study.domains import convex_ring, random_holes
 from swarmsim.study.spec import _digest, canonical_json
 
 ROOT = Path(__file__).parent.parent
@@ -298,3 +298,19 @@ def test_random_holes_is_a_valid_seeded_domain(holes: int, seed: int) -> None:
     if holes:
         assert random_holes(holes, side=50.0, seed=seed + 1) != table
     np.testing.assert_array_equal(dom.outer[0], dom.outer[0])
+
+
+@pytest.mark.parametrize(("n", "seed"), [(3, 0), (6, 1), (40, 2)])
+def test_convex_ring_is_strictly_convex_counter_clockwise_inside_its_circle(
+    n: int, seed: int
+) -> None:
+    centre = np.array([3.0, -2.0])
+    ring = convex_ring(np.random.default_rng(seed), centre, 1.5, n)
+    assert ring.shape == (n, 2) and ring.dtype == np.float64
+    np.testing.assert_array_equal(ring, convex_ring(np.random.default_rng(seed), centre, 1.5, n))
+    assert np.all(np.hypot(*(ring - centre).T) <= 1.5 + 1e-12)
+    # Every turn is strictly to the left: convex, counter-clockwise, no collinear triple.
+    a, b, c = ring, np.roll(ring, -1, axis=0), np.roll(ring, -2, axis=0)
+    turns = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    assert np.all(turns > 0)
+    assert shapely.Polygon(ring).is_valid

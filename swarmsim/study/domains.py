@@ -12,8 +12,9 @@ import math
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-__all__ = ["DOMAIN_KINDS", "random_holes"]
+__all__ = ["DOMAIN_KINDS", "convex_ring", "random_holes"]
 
 # The largest jitter of a hole's centre inside its grid cell and the largest radius of its
 # circumscribed circle, as fractions of the cell: a circle stays 0.05 cells inside its cell,
@@ -22,13 +23,32 @@ _JITTER = 0.1
 _MAX_RADIUS = 0.35
 
 
-def _convex_ring(
-    rng: np.random.Generator, centre: np.ndarray, radius: float, n_vertices: int
-) -> list[list[float]]:
+def convex_ring(
+    rng: np.random.Generator, centre: NDArray[np.float64], radius: float, n_vertices: int
+) -> NDArray[np.float64]:
     """A strictly convex ``n_vertices``-gon inside the circle of ``radius`` about ``centre``.
 
     Vertices lie on an ellipse (random aspect and rotation) at jittered, strictly
     increasing angles, so the polygon is convex and no three vertices are collinear.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The draw; ``n_vertices + 2`` uniform numbers are taken from it.
+    centre : ndarray, shape (2,), float64
+    radius : float
+        Radius of the circle the polygon is inscribed in, > 0.
+    n_vertices : int
+        Number of vertices, >= 3.
+
+    Returns
+    -------
+    ndarray, shape (n_vertices, 2), float64
+        The vertices counter-clockwise.
+
+    Notes
+    -----
+    Running time O(n_vertices).
     """
     step = 2 * math.pi / n_vertices
     ang = np.arange(n_vertices) * step + rng.uniform(-0.3, 0.3, n_vertices) * step
@@ -36,8 +56,7 @@ def _convex_ring(
     pts = np.column_stack([np.cos(ang), aspect * np.sin(ang)]) * radius
     rot = rng.uniform(0, 2 * math.pi)
     c, s = math.cos(rot), math.sin(rot)
-    ring = pts @ np.array([[c, s], [-s, c]]) + centre
-    return [[float(x), float(y)] for x, y in ring]
+    return pts @ np.array([[c, s], [-s, c]]) + centre
 
 
 def random_holes(
@@ -82,7 +101,7 @@ def random_holes(
         i, j = divmod(c, k)
         centre = (np.array([j, i]) + 0.5 + rng.uniform(-_JITTER, _JITTER, 2)) * cell
         r = rng.uniform(0.5, 1.0) * _MAX_RADIUS * cell
-        rings.append(_convex_ring(rng, centre, r, vertices))
+        rings.append(convex_ring(rng, centre, r, vertices).tolist())
     return {"outer": outer, "holes": rings}
 
 
