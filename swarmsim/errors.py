@@ -77,7 +77,31 @@ class UnreachableError(InvalidInstanceError):
         self.robots = tuple(robots)
 
 
-class ScenarioError(SwarmsimError, ValueError):
+class _FileFieldError(SwarmsimError, ValueError):
+    """A mistake in an input file, told as ``"<file>: <field>: <what is wrong>"``.
+
+    The shared form of :class:`ScenarioError` and :class:`StudyError`; the parts that are
+    not known (``None`` or empty) are left out.
+
+    Parameters
+    ----------
+    what : str
+        What is wrong.
+    path : str, optional
+        The file (or folder) the mistake is in.
+    field : str, optional
+        The dotted field name.
+    """
+
+    def __init__(self, what: str, *, path: str | None = None, field: str | None = None) -> None:
+        parts = [p for p in (path, field) if p]
+        super().__init__(": ".join([*parts, what]))
+        self.path = path
+        self.field = field
+        self.what = what
+
+
+class ScenarioError(_FileFieldError):
     """A scenario file is malformed.
 
     The message has the form ``"<file>: <field>: <what is wrong>"``.
@@ -89,13 +113,6 @@ class ScenarioError(SwarmsimError, ValueError):
     field : str or None
         The dotted field name (``"robots.radius"``, ``"domain.holes[2]"``), when known.
     """
-
-    def __init__(self, what: str, *, path: str | None = None, field: str | None = None) -> None:
-        parts = [p for p in (path, field) if p]
-        super().__init__(": ".join([*parts, what]))
-        self.path = path
-        self.field = field
-        self.what = what
 
 
 class ScheduleError(SwarmsimError, ValueError):
@@ -139,7 +156,7 @@ class CliError(SwarmsimError, ValueError):
     """A command-line argument is malformed."""
 
 
-class StudyError(SwarmsimError, ValueError):
+class StudyError(_FileFieldError):
     """A study file is malformed, or a sweep cannot run as asked (bad output folder...).
 
     The message has the form ``"<file>: <field>: <what is wrong>"``, like
@@ -152,10 +169,3 @@ class StudyError(SwarmsimError, ValueError):
     field : str or None
         The dotted field name (``"study.planners.cfa.spanner"``), when known.
     """
-
-    def __init__(self, what: str, *, path: str | None = None, field: str | None = None) -> None:
-        parts = [p for p in (path, field) if p]
-        super().__init__(": ".join([*parts, what]))
-        self.path = path
-        self.field = field
-        self.what = what

@@ -41,3 +41,15 @@ def test_both_parsers_word_an_unknown_key_alike() -> None:
         loads_study('[study]\nnmae = "x"\n', path="t.toml")
     assert str(sc.value) == "s.toml: robots.radios: unknown key; did you mean 'radius'?"
     assert str(st.value) == "t.toml: study.nmae: unknown key; did you mean 'name'?"
+
+
+@pytest.mark.parametrize("cls", [ScenarioError, StudyError])
+def test_file_errors_read_file_field_what_and_stay_apart(cls: type[ScenarioError]) -> None:
+    err = cls("must be > 0", path="f.toml", field="robots.speed")
+    assert str(err) == "f.toml: robots.speed: must be > 0"
+    assert (err.path, err.field, err.what) == ("f.toml", "robots.speed", "must be > 0")
+    assert str(cls("bad", field="a.b")) == "a.b: bad"
+    assert str(cls("bad", path="f.toml")) == "f.toml: bad"
+    assert isinstance(err, ValueError)
+    other = StudyError if cls is ScenarioError else ScenarioError
+    assert not isinstance(err, other)
