@@ -190,9 +190,11 @@ def test_report_summary_and_figures(tmp_path: Path, client: Client) -> None:
 
 
 def test_interrupted_cli_sweep_resumes(tmp_path: Path) -> None:
+    # 120 robots a run: long enough that the signal lands mid-sweep on a quiet machine too
+    # (with 8 the 24 runs were all done before it, and the sweep exited 0).
     text = (
         '[study]\nname = "resume"\nseeds = 12\n[[study.scenarios]]\n'
-        'kind = "random_holes"\nholes = 6\nside = 40.0\ncount = 8\n'
+        'kind = "random_holes"\nholes = 6\nside = 40.0\ncount = 120\n'
         "[study.planners.greedy]\n[study.planners.cfa]\n"
     )
     study = _write(tmp_path, text)
