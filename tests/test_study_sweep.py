@@ -201,7 +201,15 @@ def test_interrupted_cli_sweep_resumes(tmp_path: Path) -> None:
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "swarmsim", "sweep", str(study), "--out", str(out),
            "--workers", "1"]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # The test runner may ignore SIGINT (pytest-xdist's workers do), and a child inherits
+    # that: swarmsim keeps an ignored signal ignored, so it is set back to the default.
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     try:
         deadline = time.monotonic() + 300
         while not any((out / "parts").glob("part-*.parquet")) and proc.poll() is None:
