@@ -14,7 +14,8 @@ Order of one iteration at physics time ``t_n`` (one method each, in :meth:`Simul
    nothing can change any more (no robot moving, or every moving robot stuck);
 3. :meth:`~Simulation._command`: the controller -- progress from the predicted positions,
    barrier arrivals and (sight) robots off their path, then this step's trigger events and
-   the velocity commands -- and the forces that make them (one batch call);
+   the velocity commands; the commands of robots off their path made safe from walls
+   (:mod:`swarmsim.simulation.walls`) -- and the forces that make them (one batch call);
 4. :meth:`~Simulation._physics`: ``space.step(dt)``; contacts reported by the collision
    handler (contact trigger) wake at ``t_n + dt``; woken robots become dynamic discs and
    start their routes.
