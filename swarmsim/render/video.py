@@ -343,12 +343,17 @@ def _write_mp4(
     n = 0
     proc: Any = None
     try:
-        try:  # starts ffmpeg (not with signals held: ffmpeg would inherit the mask)
-            writer.send(None)
+        # Start ffmpeg and take hold of its process with signals held: a signal between the
+        # two left an ffmpeg nobody could kill, which wrote its file after the temporary
+        # file was removed.  ffmpeg inherits the mask, which does not matter: it runs in
+        # its own process group and is ended by the end of its input or by SIGKILL only.
+        try:
+            with signals_held():
+                writer.send(None)
+                frame_ = getattr(writer, "gi_frame", None)
+                proc = frame_.f_locals.get("p") if frame_ is not None else None
         except (OSError, RuntimeError) as exc:
             raise OutputError(f"{tmp}: cannot start ffmpeg: {exc}") from None
-        frame_ = getattr(writer, "gi_frame", None)
-        proc = frame_.f_locals.get("p") if frame_ is not None else None
         last: NDArray[np.uint8] | None = None
         for frame in frames:
             send(frame)
