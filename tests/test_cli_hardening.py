@@ -13,6 +13,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -98,8 +99,25 @@ def test_report_to_a_null_device_leaves_the_device(tiny: Path, tmp_path: Path) -
 
 
 def test_bad_output_paths_are_refused_before_any_work(
-    tiny: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tiny: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    # "Before any work": the functions that plan, simulate or compute distances are never
+    # entered (each records the call and fails, so a late check cannot pass either).
+    entered: list[str] = []
+
+    def work(name: str) -> Any:
+        def called(*args: Any, **kwargs: Any) -> Any:
+            entered.append(name)
+            raise AssertionError(f"{name} ran before the output paths were checked")
+
+        return called
+
+    import swarmsim.cli
+    import swarmsim.pipeline
+
+    monkeypatch.setattr(swarmsim.cli, "distance_matrix", work("distance_matrix"))
+    for name in ("plan_scenario", "run_scenario", "compare_planners"):
+        monkeypatch.setattr(swarmsim.pipeline, name, work(name))
     cases = [
         (["distances", str(tiny), "--json", str(tmp_path)], "is a folder"),
         (["plan", str(tiny), "--json", str(tmp_path)], "is a folder"),
@@ -111,10 +129,9 @@ def test_bad_output_paths_are_refused_before_any_work(
         (["run", str(tiny), "--fps", "nan", "--out", str(tmp_path / "v.gif")], "--fps"),
     ]
     for argv, needle in cases:
-        t0 = time.process_time()
         assert main(argv) == 2, argv
         _one_line_error(capsys.readouterr().err, needle)
-        assert time.process_time() - t0 < 5  # refused before planning (generous bound)
+    assert entered == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.toml"]
 
 
